@@ -126,7 +126,13 @@ def _pairs_to_csr(pairs, n_owned, pts, r2max):
     for i in range(n_owned):
         a = indptr[i]
         b = indptr[i + 1]
-        indices[a:b].sort()
+        for p in range(a + 1, b):            # insertion sort: rows are short (~30 entries)
+            v = indices[p]
+            q = p - 1
+            while q >= a and indices[q] > v:
+                indices[q + 1] = indices[q]
+                q -= 1
+            indices[q + 1] = v
         for p in range(a, b):
             if indices[p] == i:
                 diag[i] = p

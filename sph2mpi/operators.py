@@ -388,22 +388,42 @@ def _sph2_rows(kid, h, indptr, indices, diag, pos, vol, L, force, cond_max, min_
     M = np.empty((3, 3))
     Mi = np.empty((3, 3))
     Q = np.empty((3, 2))
+    nmax = 0
+    for i in range(indptr.shape[0] - 1):
+        nmax = max(nmax, indptr[i + 1] - indptr[i])
+    # per-row scratch: r_ij, corrected kernel gradient Lgrad w_ij, kappa_ij (one kernel call/pair)
+    RX = np.empty(nmax)
+    RZ = np.empty(nmax)
+    TX = np.empty(nmax)
+    TZ = np.empty(nmax)
+    KA = np.empty(nmax)
     for i in range(indptr.shape[0] - 1):
         l00 = L[i, 0, 0]
         l01 = L[i, 0, 1]
         l10 = L[i, 1, 0]
         l11 = L[i, 1, 1]
+        a0 = indptr[i]
         # moments  m_ab = sum_k V_k a_ik b_ik Lgrad w_ik   (eq. 14), ab in {xx, zz, xz}
         mxx0 = mxx1 = mzz0 = mzz1 = mxz0 = mxz1 = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
+        for p in range(a0, indptr[i + 1]):
             j = indices[p]
+            k = p - a0
             if j == i:
+                KA[k] = 0.0
                 continue
             rx, rz, r, w, f = _pair(kid, h, pos, i, j)
             gx = f * rx
             gz = f * rz
-            tx = vol[j] * (l00 * gx + l01 * gz)
-            tz = vol[j] * (l10 * gx + l11 * gz)
+            tx = l00 * gx + l01 * gz
+            tz = l10 * gx + l11 * gz
+            RX[k] = rx
+            RZ[k] = rz
+            TX[k] = tx
+            TZ[k] = tz
+            r2 = r * r
+            KA[k] = (rx * tx + rz * tz) / (r2 * r2) if f != 0.0 else 0.0
+            tx *= vol[j]
+            tz *= vol[j]
             mxx0 += rx * rx * tx
             mxx1 += rx * rx * tz
             mzz0 += rz * rz * tx
@@ -413,19 +433,13 @@ def _sph2_rows(kid, h, indptr, indices, diag, pos, vol, L, force, cond_max, min_
         # M_i = sum_j V_j kappa q p^T (eq. 12),  Q_i = sum_j V_j kappa q r^T
         M[:, :] = 0.0
         Q[:, :] = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            if j == i:
+        for p in range(a0, indptr[i + 1]):
+            k = p - a0
+            if KA[k] == 0.0:
                 continue
-            rx, rz, r, w, f = _pair(kid, h, pos, i, j)
-            if f == 0.0:
-                continue
-            gx = f * rx
-            gz = f * rz
-            tx = l00 * gx + l01 * gz
-            tz = l10 * gx + l11 * gz
-            r2 = r * r
-            vk = vol[j] * (rx * tx + rz * tz) / (r2 * r2)
+            rx = RX[k]
+            rz = RZ[k]
+            vk = vol[indices[p]] * KA[k]
             q0 = rx * rx
             q1 = rz * rz
             q2 = rx * rz
@@ -449,7 +463,7 @@ def _sph2_rows(kid, h, indptr, indices, diag, pos, vol, L, force, cond_max, min_
             Q[2, 1] += vk * q2 * rz
         c = _inv3_cond(M, Mi)
         cond[i] = c
-        nnb = indptr[i + 1] - indptr[i] - 1
+        nnb = indptr[i + 1] - a0 - 1
         if force[i] or nnb < min_nb or not c <= cond_max:
             fb[i] = True
             _er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz)
@@ -459,26 +473,22 @@ def _sph2_rows(kid, h, indptr, indices, diag, pos, vol, L, force, cond_max, min_
         sxx = 0.0
         szz = 0.0
         sxz = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            if j == i:
-                continue
-            rx, rz, r, w, f = _pair(kid, h, pos, i, j)
-            if f == 0.0:
+        for p in range(a0, indptr[i + 1]):
+            k = p - a0
+            if KA[k] == 0.0:
                 out_xx[p] = 0.0
                 out_zz[p] = 0.0
                 out_xz[p] = 0.0
                 continue
-            gx = f * rx
-            gz = f * rz
-            tx = l00 * gx + l01 * gz
-            tz = l10 * gx + l11 * gz
-            r2 = r * r
-            kap = (rx * tx + rz * tz) / (r2 * r2)
+            rx = RX[k]
+            rz = RZ[k]
+            tx = TX[k]
+            tz = TZ[k]
+            kap = KA[k]
             y0 = kap * rx * rx - (Q[0, 0] * tx + Q[0, 1] * tz)
             y1 = kap * rz * rz - (Q[1, 0] * tx + Q[1, 1] * tz)
             y2 = kap * rx * rz - (Q[2, 0] * tx + Q[2, 1] * tz)
-            s = 2.0 * vol[j]
+            s = 2.0 * vol[indices[p]]
             a = s * (Mi[0, 0] * y0 + Mi[0, 1] * y1 + Mi[0, 2] * y2)
             b = s * (Mi[1, 0] * y0 + Mi[1, 1] * y1 + Mi[1, 2] * y2)
             d = 0.5 * s * (Mi[2, 0] * y0 + Mi[2, 1] * y1 + Mi[2, 2] * y2)

@@ -1,0 +1,636 @@
+"""Vertical coordinate transforms ``z_hat = alpha(x) z + beta(x)``, ``x_hat = x`` (METHOD.md §3, eq. 16).
+
+Every SPH sum is evaluated in analysis space ``(x_hat, z_hat)``. A :class:`Transform` converts positions,
+velocities, volumes and analysis-space derivatives back to real space:
+
+* Jacobian ``J = [[1, s], [0, alpha]]`` with ``s = alpha'(x) z + beta'(x)`` (eq. 17, corrected (1,2) entry)
+* gradient ``grad phi = J grad_hat phi`` (eq. 18)
+* Laplacian ``lap phi = c_trans . [phi_Z, phi_XX, phi_ZZ, phi_XZ]`` with
+  ``c_trans = [alpha'' z + beta'', 1, alpha^2 + s^2, 2 s]`` (eqs. 19-21)
+* velocities ``v_hat = J^T v`` (§3.3) and volumes ``V = V_hat / alpha`` (§3.4).
+
+Here ``z`` is always the particle's REAL vertical coordinate, unless an argument is named ``zhat``. ``s`` and
+``c0`` depend on it whenever ``alpha' != 0`` (the sigma transform, §8).
+
+Subclasses provide ``alpha, dalpha, d2alpha, beta, dbeta, d2beta`` as vectorised functions of ``x`` only.
+Note on names: ``alpha`` is a method, so transforms with a constant ``alpha`` accept it as the constructor
+argument ``alpha`` but store it as the attribute ``alpha0``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from .bottoms import Bottom, _check_params, _lookup, _real, make_bottom
+
+__all__ = [
+    "Transform",
+    "Identity",
+    "Ellipsoidal",
+    "BottomFitted",
+    "BottomFittedEllipsoidal",
+    "Sigma",
+    "TRANSFORMS",
+    "make_transform",
+]
+
+
+def _arr(x: Any) -> np.ndarray:
+    return np.asarray(x, dtype=float)
+
+
+def _check_bottom(bottom: Any) -> Bottom:
+    if not isinstance(bottom, Bottom):
+        raise ValueError(f"bottom must be a sph2mpi.bottoms.Bottom instance, got {bottom!r}")
+    return bottom
+
+
+class Transform(ABC):
+    """Base class of the vertical map ``z_hat = alpha(x) z + beta(x)`` (METHOD.md eq. 16).
+
+    Subclasses implement ``alpha, dalpha, d2alpha, beta, dbeta, d2beta`` (functions of ``x`` only,
+    vectorised; ``d`` = d/dx). The base class derives everything else from them. All methods broadcast
+    over particle arrays. ``x`` and ``z`` are real coordinates unless an argument is named ``zhat``.
+    """
+
+    #: whether the transform is built on a bed profile (``make_transform`` then requires ``bottom``)
+    needs_bottom: ClassVar[bool] = False
+
+    def validate(self) -> None:
+        """Check the parameters; raise ``ValueError`` naming an impossible one (alpha > 0 in eq. 16)."""
+
+    # --- the six functions of x that define the map (METHOD.md eq. 16) ----------------------------
+    @abstractmethod
+    def alpha(self, x):
+        """``alpha(x) > 0``, the vertical stretch ``d z_hat / d z`` (METHOD.md eq. 16)."""
+
+    @abstractmethod
+    def dalpha(self, x):
+        """``alpha'(x)`` (METHOD.md eq. 17, ``s = alpha' z + beta'``)."""
+
+    @abstractmethod
+    def d2alpha(self, x):
+        """``alpha''(x)`` (METHOD.md eq. 20, ``c0 = alpha'' z + beta''``)."""
+
+    @abstractmethod
+    def beta(self, x):
+        """``beta(x)``, the vertical offset (METHOD.md eq. 16)."""
+
+    @abstractmethod
+    def dbeta(self, x):
+        """``beta'(x)`` (METHOD.md eq. 17)."""
+
+    @abstractmethod
+    def d2beta(self, x):
+        """``beta''(x)`` (METHOD.md eq. 20)."""
+
+    # --- positions --------------------------------------------------------------------------------
+    def to_analysis(self, x, z):
+        """Map real heights to analysis space: ``z_hat = alpha(x) z + beta(x)`` (METHOD.md eq. 16).
+
+        Parameters
+        ----------
+        x, z : array_like
+            Real coordinates (broadcast together).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``z_hat`` (``x_hat = x`` is unchanged).
+        """
+        x = _arr(x)
+        return self.alpha(x) * _arr(z) + self.beta(x)
+
+    def to_real(self, x, zhat):
+        """Inverse map ``z = (z_hat - beta(x)) / alpha(x)`` (METHOD.md eq. 16).
+
+        Parameters
+        ----------
+        x, zhat : array_like
+            Horizontal position (``x = x_hat``) and analysis height.
+
+        Returns
+        -------
+        numpy.ndarray
+            Real height ``z``.
+        """
+        x = _arr(x)
+        return (_arr(zhat) - self.beta(x)) / self.alpha(x)
+
+    # --- metric terms -----------------------------------------------------------------------------
+    def s(self, x, z):
+        """``s = d z_hat / d x |_z = alpha'(x) z + beta'(x)`` (METHOD.md eq. 17; z real).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``s`` at the broadcast shape of ``x`` and ``z``.
+        """
+        x = _arr(x)
+        return self.dalpha(x) * _arr(z) + self.dbeta(x)
+
+    def c0(self, x, z):
+        """``c0 = (ds/dx)|_z = alpha''(x) z + beta''(x)``, first entry of ``c_trans`` (METHOD.md eq. 20).
+
+        This is the corrected entry. The seed's garbled ``((alpha')^2 + alpha'') z + alpha' beta' + beta''``
+        is wrong whenever ``alpha' != 0`` (§3.2).
+        """
+        x = _arr(x)
+        return self.d2alpha(x) * _arr(z) + self.d2beta(x)
+
+    def jacobian(self, x, z):
+        """Jacobian ``J = [[dx_hat/dx, dz_hat/dx], [dx_hat/dz, dz_hat/dz]] = [[1, s], [0, alpha]]``
+        (METHOD.md eq. 17, with the corrected (1,2) entry ``s``). ``grad = J grad_hat`` (eq. 18).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``broadcast(x, z).shape + (2, 2)``, e.g. ``(N, 2, 2)``.
+        """
+        x = _arr(x)
+        s, a = np.broadcast_arrays(self.s(x, z), self.alpha(x))
+        J = np.zeros(s.shape + (2, 2))
+        J[..., 0, 0] = 1.0
+        J[..., 0, 1] = s
+        J[..., 1, 1] = a
+        return J
+
+    def c_trans(self, x, z):
+        """``c_trans = [c0, 1, alpha^2 + s^2, 2 s]`` (METHOD.md eq. 20), so that
+        ``lap phi = c_trans . [phi_Z, phi_XX, phi_ZZ, phi_XZ]`` (eqs. 19, 21).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``broadcast(x, z).shape + (4,)``, e.g. ``(N, 4)``.
+        """
+        x = _arr(x)
+        c0, s, a = np.broadcast_arrays(self.c0(x, z), self.s(x, z), self.alpha(x))
+        out = np.empty(c0.shape + (4,))
+        out[..., 0] = c0
+        out[..., 1] = 1.0
+        out[..., 2] = a * a + s * s
+        out[..., 3] = 2.0 * s
+        return out
+
+    # --- derivatives ------------------------------------------------------------------------------
+    def real_gradient(self, x, z, phi_X, phi_Z):
+        """Real gradient from analysis derivatives: ``phi_x = phi_X + s phi_Z``, ``phi_z = alpha phi_Z``
+        (METHOD.md eq. 18).
+
+        Parameters
+        ----------
+        x, z : array_like
+            Real particle coordinates.
+        phi_X, phi_Z : array_like
+            ``d phi / d x_hat`` and ``d phi / d z_hat``.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            ``(phi_x, phi_z)``.
+        """
+        x = _arr(x)
+        phi_X, phi_Z = _arr(phi_X), _arr(phi_Z)
+        return phi_X + self.s(x, z) * phi_Z, self.alpha(x) * phi_Z
+
+    def real_laplacian(self, x, z, phi_Z, phi_XX, phi_ZZ, phi_XZ):
+        """Real Laplacian ``c0 phi_Z + phi_XX + (alpha^2 + s^2) phi_ZZ + 2 s phi_XZ`` (METHOD.md eqs. 19-21).
+
+        ``phi_XZ`` is the mixed derivative itself. SPH(2)'s ``b`` vector holds ``2 phi_XZ``; pass ``b[2]/2``.
+
+        Parameters
+        ----------
+        x, z : array_like
+            Real particle coordinates.
+        phi_Z, phi_XX, phi_ZZ, phi_XZ : array_like
+            Analysis-space derivatives ``D_hat phi`` (eq. 21).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``lap phi`` in real space.
+        """
+        x = _arr(x)
+        s = self.s(x, z)
+        a = self.alpha(x)
+        return (self.c0(x, z) * _arr(phi_Z) + _arr(phi_XX) + (a * a + s * s) * _arr(phi_ZZ)
+                + 2.0 * s * _arr(phi_XZ))
+
+    # --- velocities and volumes -------------------------------------------------------------------
+    def velocity_to_analysis(self, x, z, u, w):
+        """Analysis velocity ``v_hat = dr_hat/dt = J^T v = (u, s u + alpha w)`` (METHOD.md §3.3).
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            ``(u_hat, w_hat)``; ``u_hat`` is a float copy of ``u``.
+        """
+        x = _arr(x)
+        u = np.array(u, dtype=float)
+        return u, self.s(x, z) * u + self.alpha(x) * _arr(w)
+
+    def velocity_to_real(self, x, z, uhat, what):
+        """Real velocity ``v = J^{-T} v_hat = (u_hat, (w_hat - s u_hat) / alpha)`` (METHOD.md §3.3).
+
+        ``z`` is the REAL height (needed for ``s``); use :meth:`to_real` first if only ``z_hat`` is known.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            ``(u, w)``; ``u`` is a float copy of ``u_hat``.
+        """
+        x = _arr(x)
+        uhat = np.array(uhat, dtype=float)
+        return uhat, (_arr(what) - self.s(x, z) * uhat) / self.alpha(x)
+
+    def volume_real(self, x, vol_hat):
+        """Real particle volume ``V = V_hat / alpha(x)``, since ``det J = alpha`` (METHOD.md §3.4)."""
+        x = _arr(x)
+        return _arr(vol_hat) / self.alpha(x)
+
+
+# --------------------------------------------------------------------------------------------------
+
+def _const(x, value):
+    return np.full(np.shape(x), value, dtype=float)
+
+
+@dataclass(frozen=True)
+class Identity(Transform):
+    """No transformation: ``alpha = 1``, ``beta = 0`` (METHOD.md eq. 16; c_trans = [0, 1, 1, 0])."""
+
+    def alpha(self, x):
+        """``alpha = 1`` (METHOD.md eq. 16)."""
+        return np.ones_like(_arr(x))
+
+    def dalpha(self, x):
+        """``alpha' = 0``."""
+        return np.zeros_like(_arr(x))
+
+    def d2alpha(self, x):
+        """``alpha'' = 0``."""
+        return np.zeros_like(_arr(x))
+
+    def beta(self, x):
+        """``beta = 0`` (METHOD.md eq. 16)."""
+        return np.zeros_like(_arr(x))
+
+    def dbeta(self, x):
+        """``beta' = 0``."""
+        return np.zeros_like(_arr(x))
+
+    def d2beta(self, x):
+        """``beta'' = 0``."""
+        return np.zeros_like(_arr(x))
+
+
+@dataclass(frozen=True, init=False, repr=False)
+class Ellipsoidal(Transform):
+    """Ellipsoidal-particle transform: ``alpha = H_hat/H`` constant, ``beta = 0``
+    (METHOD.md §3.5, seed eq. 23).
+
+    ``c_trans = [0, 1, alpha^2, 0]``. §9.1 runs ``alpha`` in [0.5, 2.5]. ``alpha > 1`` gives finer real
+    vertical spacing.
+
+    Parameters
+    ----------
+    alpha : float
+        Constant stretch, > 0. Stored as :attr:`alpha0` (``alpha`` is the method ``alpha(x)``).
+
+    Raises
+    ------
+    ValueError
+        If ``alpha <= 0`` or non-finite.
+    """
+
+    alpha0: float
+
+    def __init__(self, alpha: float):
+        object.__setattr__(self, "alpha0", alpha)
+        self.validate()
+
+    def validate(self) -> None:
+        """Require ``alpha > 0`` and finite (METHOD.md eq. 16)."""
+        object.__setattr__(self, "alpha0", _real("alpha", self.alpha0, positive=True))
+
+    def __repr__(self):
+        return f"Ellipsoidal(alpha={self.alpha0!r})"
+
+    @classmethod
+    def from_heights(cls, H_hat: float, H: float) -> "Ellipsoidal":
+        """Build with ``alpha = H_hat / H`` from the analysis and real reference heights (METHOD.md §3.5).
+
+        Raises
+        ------
+        ValueError
+            If ``H_hat <= 0`` or ``H <= 0``.
+        """
+        return cls(_real("H_hat", H_hat, positive=True) / _real("H", H, positive=True))
+
+    def alpha(self, x):
+        """``alpha = H_hat/H`` (METHOD.md §3.5)."""
+        return _const(x, self.alpha0)
+
+    def dalpha(self, x):
+        """``alpha' = 0``."""
+        return _const(x, 0.0)
+
+    def d2alpha(self, x):
+        """``alpha'' = 0``."""
+        return _const(x, 0.0)
+
+    def beta(self, x):
+        """``beta = 0`` (METHOD.md §3.5)."""
+        return _const(x, 0.0)
+
+    def dbeta(self, x):
+        """``beta' = 0``."""
+        return _const(x, 0.0)
+
+    def d2beta(self, x):
+        """``beta'' = 0``."""
+        return _const(x, 0.0)
+
+
+@dataclass(frozen=True)
+class BottomFitted(Transform):
+    """Bottom-boundary-fitted transform: ``alpha = 1``, ``beta = -h(x)`` (METHOD.md §3.5, seed eq. 24).
+
+    The bed maps to ``z_hat = 0``. ``s = -h'`` and ``c_trans = [-h'', 1, 1 + h'^2, -2h']``.
+
+    Parameters
+    ----------
+    bottom : Bottom
+        Bed profile ``h(x)``.
+    """
+
+    bottom: Bottom
+    needs_bottom: ClassVar[bool] = True
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Require a :class:`~sph2mpi.bottoms.Bottom`."""
+        _check_bottom(self.bottom)
+
+    def alpha(self, x):
+        """``alpha = 1`` (METHOD.md §3.5)."""
+        return np.ones_like(_arr(x))
+
+    def dalpha(self, x):
+        """``alpha' = 0``."""
+        return np.zeros_like(_arr(x))
+
+    def d2alpha(self, x):
+        """``alpha'' = 0``."""
+        return np.zeros_like(_arr(x))
+
+    def beta(self, x):
+        """``beta = -h`` (METHOD.md §3.5)."""
+        return -self.bottom.h(x)
+
+    def dbeta(self, x):
+        """``beta' = -h'`` (METHOD.md §3.5)."""
+        return -self.bottom.dh(x)
+
+    def d2beta(self, x):
+        """``beta'' = -h''`` (METHOD.md §3.5)."""
+        return -self.bottom.d2h(x)
+
+
+@dataclass(frozen=True, init=False, repr=False)
+class BottomFittedEllipsoidal(Transform):
+    """Bottom-fitted ellipsoidal transform: ``alpha = H_hat/H`` constant, ``beta = -alpha h(x)``
+    (METHOD.md §3.5, seed eq. 25; the proposed method of §9.3 uses ``alpha = 2``).
+
+    ``s = -alpha h'`` and ``c_trans = [-alpha h'', 1, alpha^2 (1 + h'^2), -2 alpha h']``.
+
+    Parameters
+    ----------
+    alpha : float
+        Constant stretch, > 0. Stored as :attr:`alpha0`.
+    bottom : Bottom
+        Bed profile ``h(x)``.
+
+    Raises
+    ------
+    ValueError
+        If ``alpha <= 0`` / non-finite, or ``bottom`` is not a :class:`~sph2mpi.bottoms.Bottom`.
+    """
+
+    alpha0: float
+    bottom: Bottom
+    needs_bottom: ClassVar[bool] = True
+
+    def __init__(self, alpha: float, bottom: Bottom):
+        object.__setattr__(self, "alpha0", alpha)
+        object.__setattr__(self, "bottom", bottom)
+        self.validate()
+
+    def validate(self) -> None:
+        """Require ``alpha > 0`` (METHOD.md eq. 16) and a :class:`~sph2mpi.bottoms.Bottom`."""
+        object.__setattr__(self, "alpha0", _real("alpha", self.alpha0, positive=True))
+        _check_bottom(self.bottom)
+
+    def __repr__(self):
+        return f"BottomFittedEllipsoidal(alpha={self.alpha0!r}, bottom={self.bottom!r})"
+
+    @classmethod
+    def from_heights(cls, H_hat: float, H: float, bottom: Bottom) -> "BottomFittedEllipsoidal":
+        """Build with ``alpha = H_hat / H`` (METHOD.md §3.5).
+
+        Raises
+        ------
+        ValueError
+            If ``H_hat <= 0`` or ``H <= 0``.
+        """
+        return cls(_real("H_hat", H_hat, positive=True) / _real("H", H, positive=True), bottom)
+
+    def alpha(self, x):
+        """``alpha = H_hat/H`` (METHOD.md §3.5)."""
+        return _const(x, self.alpha0)
+
+    def dalpha(self, x):
+        """``alpha' = 0``."""
+        return _const(x, 0.0)
+
+    def d2alpha(self, x):
+        """``alpha'' = 0``."""
+        return _const(x, 0.0)
+
+    def beta(self, x):
+        """``beta = -alpha h`` (METHOD.md §3.5)."""
+        return -self.alpha0 * self.bottom.h(x)
+
+    def dbeta(self, x):
+        """``beta' = -alpha h'`` (METHOD.md §3.5)."""
+        return -self.alpha0 * self.bottom.dh(x)
+
+    def d2beta(self, x):
+        """``beta'' = -alpha h''`` (METHOD.md §3.5)."""
+        return -self.alpha0 * self.bottom.d2h(x)
+
+
+@dataclass(frozen=True)
+class Sigma(Transform):
+    """sigma coordinate: the bed maps to ``z_hat = 0`` and the still-water level to ``z_hat = H_hat``
+    (METHOD.md §8).
+
+    With the still-water depth ``D(x) = eta0 - h(x)``:
+
+    ``alpha = H_hat/D``,  ``alpha' = H_hat h'/D^2``,  ``alpha'' = H_hat (h''/D^2 + 2 h'^2/D^3)``
+    ``beta = -H_hat h/D = H_hat - eta0 alpha``,  ``beta' = -eta0 alpha'``,  ``beta'' = -eta0 alpha''``
+
+    so ``s = H_hat h' (z - eta0)/D^2`` and ``c0 = alpha''(z - eta0)``. These vary with the particle's real
+    ``z`` (§8 item 1).
+
+    Shoreline cap (§8 item 4). Where ``eta0 - h(x) < D_min`` the map freezes ``D = D_min`` and
+    ``h' = h'' = 0``. Equivalently, it uses the clipped bed ``min(h, eta0 - D_min)``. There
+    ``alpha = H_hat/D_min`` (the cap on alpha) and ``beta = H_hat - eta0 H_hat/D_min`` are constant, i.e. an
+    ellipsoidal map in which the real bed no longer maps to ``z_hat = 0`` (``eta0`` still maps to ``H_hat``).
+    ``alpha`` and ``beta`` stay continuous at the cap, but their slopes jump (``alpha'`` from
+    ``H_hat h'/D_min^2`` to 0). That kink makes ``c0`` a Dirac delta at the cap point, which is not
+    represented. Keep ``D_min`` below the smallest depth of interest, or keep fluid away from it.
+
+    Parameters
+    ----------
+    bottom : Bottom
+        Bed ``h(x)``.
+    eta0 : float
+        Still-water level [m] (finite).
+    H_hat : float
+        Analysis-space height of the still-water surface, > 0.
+    D_min : float
+        Minimum depth [m], > 0, used by the shoreline cap (e.g. a few real vertical spacings).
+
+    Raises
+    ------
+    ValueError
+        If ``H_hat <= 0``, ``D_min <= 0``, ``eta0`` is not finite or ``bottom`` is not a ``Bottom``.
+    """
+
+    bottom: Bottom
+    eta0: float
+    H_hat: float
+    D_min: float
+    needs_bottom: ClassVar[bool] = True
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Require ``H_hat > 0``, ``D_min > 0``, finite ``eta0`` and a ``Bottom`` (METHOD.md §8)."""
+        _check_bottom(self.bottom)
+        object.__setattr__(self, "eta0", _real("eta0", self.eta0))
+        object.__setattr__(self, "H_hat", _real("H_hat", self.H_hat, positive=True))
+        object.__setattr__(self, "D_min", _real("D_min", self.D_min, positive=True))
+
+    def _depth(self, x):
+        """Capped depth and the bed slope/curvature seen by the map: ``(D, h', h'')`` (METHOD.md §8)."""
+        x = _arr(x)
+        D = self.eta0 - self.bottom.h(x)
+        capped = D < self.D_min
+        D = np.where(capped, self.D_min, D)
+        hp = np.where(capped, 0.0, self.bottom.dh(x))
+        hpp = np.where(capped, 0.0, self.bottom.d2h(x))
+        return D, hp, hpp
+
+    def depth(self, x):
+        """Still-water depth ``D = max(eta0 - h(x), D_min)`` used by the map (METHOD.md §8)."""
+        return self._depth(x)[0]
+
+    def alpha(self, x):
+        """``alpha = H_hat/D`` (METHOD.md §8), at most ``H_hat/D_min``."""
+        return self.H_hat / self.depth(x)
+
+    def dalpha(self, x):
+        """``alpha' = H_hat h'/D^2`` (METHOD.md §8); 0 where capped."""
+        D, hp, _ = self._depth(x)
+        return self.H_hat * hp / (D * D)
+
+    def d2alpha(self, x):
+        """``alpha'' = H_hat (h''/D^2 + 2 h'^2/D^3)`` (METHOD.md §8); 0 where capped."""
+        D, hp, hpp = self._depth(x)
+        return self.H_hat * (hpp + 2.0 * hp * hp / D) / (D * D)
+
+    def beta(self, x):
+        """``beta = -H_hat h/D = H_hat - eta0 H_hat/D`` (METHOD.md §8)."""
+        return self.H_hat - self.eta0 * self.alpha(x)
+
+    def dbeta(self, x):
+        """``beta' = -H_hat eta0 h'/D^2`` (METHOD.md §8)."""
+        return -self.eta0 * self.dalpha(x)
+
+    def d2beta(self, x):
+        """``beta'' = -H_hat eta0 (h''/D^2 + 2 h'^2/D^3)`` (METHOD.md §8)."""
+        return -self.eta0 * self.d2alpha(x)
+
+
+TRANSFORMS = {
+    "identity": Identity,
+    "ellipsoidal": Ellipsoidal,
+    "bottom_fitted": BottomFitted,
+    "bottom_fitted_ellipsoidal": BottomFittedEllipsoidal,
+    "sigma": Sigma,
+}
+
+
+def make_transform(kind: str, bottom: Bottom | Mapping[str, Any] | None = None, **params) -> Transform:
+    """Build a transform by name from :data:`TRANSFORMS` (METHOD.md §3.5 and §8).
+
+    Parameters
+    ----------
+    kind : str
+        ``"identity"``, ``"ellipsoidal"``, ``"bottom_fitted"``, ``"bottom_fitted_ellipsoidal"`` or
+        ``"sigma"``.
+    bottom : Bottom or mapping, optional
+        Bed profile. Required by the bottom-fitted and sigma kinds, and ignored by the others. A mapping
+        ``{"kind": ..., **params}`` is passed to :func:`sph2mpi.bottoms.make_bottom`.
+    **params
+        Constructor parameters: ``alpha`` for the ellipsoidal kinds (or ``H_hat`` and ``H``, giving
+        ``alpha = H_hat/H``); ``eta0, H_hat, D_min`` for ``"sigma"``.
+
+    Returns
+    -------
+    Transform
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``kind`` (lists the known kinds), a missing ``bottom``, unknown or missing parameters
+        (named in the message), or impossible values such as ``alpha <= 0``.
+
+    Examples
+    --------
+    >>> from sph2mpi.bottoms import Cosine
+    >>> t = make_transform("bottom_fitted_ellipsoidal", bottom=Cosine(R=0.05, Lx=0.5), alpha=2.0)
+    """
+    cls = _lookup(TRANSFORMS, kind, "transform")
+    what = f"transform {kind!r}"
+    if cls.needs_bottom:
+        if bottom is None:
+            raise ValueError(f"{what} needs a bottom: pass bottom=<sph2mpi.bottoms.Bottom> or "
+                             f"bottom={{'kind': ..., ...}}")
+        if isinstance(bottom, Mapping):
+            bparams = dict(bottom)
+            if "kind" not in bparams:
+                raise ValueError(f"bottom mapping for {what} needs a 'kind' entry, got {bottom!r}")
+            bottom = make_bottom(bparams.pop("kind"), **bparams)
+        params = dict(params, bottom=bottom)
+    if cls in (Ellipsoidal, BottomFittedEllipsoidal) and ("H_hat" in params or "H" in params):
+        if "alpha" in params:
+            raise ValueError(f"{what}: give either alpha or (H_hat, H), not both")
+        for name in ("H_hat", "H"):
+            if name not in params:
+                raise ValueError(f"{what}: missing required parameter {name!r} (alpha = H_hat/H)")
+        heights = {k: params.pop(k) for k in ("H_hat", "H")}
+        _check_params(cls, dict(params, alpha=None), what)
+        return cls.from_heights(**heights, **params)
+    _check_params(cls, params, what)
+    return cls(**params)
