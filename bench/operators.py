@@ -2,10 +2,10 @@
 
     ./run bench operators            # N = 1e4, 1e5, 4e5; writes bench/results/operators.csv
 
-One core, a jittered lattice (+-0.25 dx) of N particles, Wendland C2 with h = 1.5 dx. Each stage
+Process set-up as in ``python -m sph2mpi`` (``sph2mpi.runtime.tune_malloc``). One core, a jittered lattice (+-0.25 dx) of N particles, Wendland C2 with h = 1.5 dx. Each stage
 is timed as the best of ``--repeat`` runs after one warm-up (numba compilation excluded; it is
-cached on disk). Stages: cKDTree pair search, pairs -> sorted CSR rows, gradient1, sph2, and for
-reference the conventional Espanol-Revenga build.
+cached on disk). Stages: the neighbour list (default cell list, and the cKDTree alternative),
+gradient1, sph2, and for reference the conventional Espanol-Revenga build.
 """
 
 import argparse
@@ -15,11 +15,11 @@ import sys
 import time
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from sph2mpi import operators as op
 from sph2mpi.kernels import get_kernel
 from sph2mpi.neighbors import build_neighbors
+from sph2mpi.runtime import tune_malloc
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -48,7 +48,7 @@ def run(n, repeat):
     k = get_kernel("wendland_c2")
     h = k.smoothing_length(dx)
     rc = k.support_radius(h)
-    t_pairs, _ = best(lambda: cKDTree(pos).query_pairs(rc, output_type="ndarray"), repeat)
+    t_kd, _ = best(lambda: build_neighbors(pos, rc, method="kdtree"), repeat)
     t_nl, nl = best(lambda: build_neighbors(pos, rc), repeat)
     st = op.Stencil(nl, pos, vol, k, h)
     t_g1, g1 = best(lambda: op.gradient1(st), repeat)
@@ -56,8 +56,8 @@ def run(n, repeat):
     t_er, _ = best(lambda: op.espanol_revenga(st), repeat)
     n = len(pos)
     rows = {
-        "neighbors (cKDTree query_pairs)": t_pairs,
-        "neighbors (total, incl. CSR sort)": t_nl,
+        "neighbors (cKDTree alternative)": t_kd,
+        "neighbors (cell list, default)": t_nl,
         "gradient1 (eq. 10)": t_g1,
         "sph2 (eqs. 11-15)": t_s2,
         "neighbors + gradient1 + sph2": t_nl + t_g1 + t_s2,
@@ -73,8 +73,6 @@ def plot(results, path):
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     ns = [r[0] for r in results]
     for stage in results[0][2]:
-        if stage.startswith("neighbors (cKDTree"):
-            continue
         us = [1e6 * r[2][stage] / r[0] for r in results]
         ax.plot(ns, us, "o-", lw=2.5 if "+" in stage else 1.2, label=stage)
     ax.axhline(5.0, color="k", ls=":", lw=1, label="target (neighbours + eq. 10 + SPH(2))")
@@ -96,6 +94,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", default=os.path.join(HERE, "results", "operators.csv"))
     args = ap.parse_args(argv)
+    tune_malloc()
     results = [run(int(n), args.repeat) for n in args.sizes]
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w", newline="") as f:
@@ -108,9 +107,10 @@ def main(argv=None):
     for stage in results[0][2]:
         print(f"{stage:36s}" + "".join(f"{1e6 * r[2][stage] / r[0]:16.2f}" for r in results))
     key = "neighbors + gradient1 + sph2"
-    by_n = {n: rows[key] for n, _, rows in results}
-    if 100000 in by_n and 400000 in by_n:
-        print(f"time(4e5)/time(1e5) for '{key}': {by_n[400000] / by_n[100000]:.2f}")
+    if len(results) >= 2:
+        (n1, _, r1), (n2, _, r2) = results[-2], results[-1]
+        print(f"time(N={n2})/time(N={n1}) for '{key}': {r2[key] / r1[key]:.2f} "
+              f"(N ratio {n2 / n1:.2f})")
     png = os.path.splitext(args.out)[0] + ".png"
     plot(results, png)
     print(f"wrote {args.out} and {png}")

@@ -8,6 +8,7 @@ import argparse
 import sys
 
 from . import __version__
+from .runtime import tune_malloc
 
 
 def main(argv=None):
@@ -16,6 +17,7 @@ def main(argv=None):
         description="MPI-parallel ISPH solver with SPH(2) operators and vertical coordinate transforms.")
     parser.add_argument("--version", action="version", version=f"sph2mpi {__version__}")
     parser.parse_args(argv)
+    tune_malloc()
     parser.print_help()
     return 0
 

@@ -6,8 +6,18 @@ ghosts. Ghosts are columns only: the list has one row per owned particle, holdin
 each row sorted. That is exactly the sparsity pattern of every SPH operator matrix, so the operator
 builders write their weights straight into CSR arrays that share ``indptr``/``indices``.
 
-The pair search is scipy's ``cKDTree.query_pairs``; turning the pairs into sorted CSR rows is one
-numba-compiled counting sort (no interpreted loop over particles or pairs).
+Two searches give identical lists (the tests check it):
+
+* ``method="cells"`` (default): a numba-compiled cell list (cells of size ``radius``, counting sort
+  of the particles by cell, a 3x3-cell scan per owned particle, two sweeps: count, then fill).
+  Measured on this machine (``./run bench operators``): 0.56-0.59 us/particle from 1e4 to 4e5
+  particles, strictly linear.
+* ``method="kdtree"``: scipy's ``cKDTree.query_pairs`` (METHOD.md §4.2) and a numba counting sort
+  of the pairs into rows: 1.1-1.4 us/particle, growing with N (tree depth, and a pair array of
+  ~85 MB at 4e5 particles). Used automatically when the particles are so spread out that the
+  cell grid would have more than ``4 N + 1024`` cells (a far-flung splash).
+
+Neither has an interpreted loop over particles or pairs.
 """
 
 from dataclasses import dataclass
@@ -54,7 +64,10 @@ class NeighborList:
         return rows[keep], cols[keep]
 
 
-def build_neighbors(points, radius, n_owned=None):
+METHODS = ("cells", "kdtree")
+
+
+def build_neighbors(points, radius, n_owned=None, method="cells"):
     """All pairs with ``|r_i - r_j| < radius`` for owned rows (METHOD.md §4.2, analysis space).
 
     Parameters
@@ -62,6 +75,7 @@ def build_neighbors(points, radius, n_owned=None):
     points : (N, 2) analysis-space positions, owned rows first, then ghosts.
     radius : support radius ``r_c`` (> 0).
     n_owned : number of owned rows (default: all of them).
+    method : ``"cells"`` (numba cell list, default) or ``"kdtree"`` (scipy cKDTree).
     """
     pts = np.ascontiguousarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2:
@@ -77,15 +91,79 @@ def build_neighbors(points, radius, n_owned=None):
         raise ValueError(f"non-finite position at particle {bad}: {pts[bad]}")
     if n_total > np.iinfo(np.int32).max:
         raise ValueError("more than 2**31 particles on one rank")
-    pairs = cKDTree(pts).query_pairs(radius, output_type="ndarray")
-    indptr, indices, diag = _pairs_to_csr(pairs.astype(np.int64, copy=False), n_owned, pts,
-                                          float(radius) ** 2)
-    return NeighborList(n_owned, n_total, float(radius), indptr, indices, diag)
+    if method not in METHODS:
+        raise ValueError(f"unknown neighbour search method {method!r}; known: {', '.join(METHODS)}")
+    radius = float(radius)
+    if method == "cells" and n_total > 0:
+        extent = (pts.max(axis=0) - pts.min(axis=0)) / radius + 1.0
+        if extent[0] * extent[1] > 4 * n_total + 1024:
+            method = "kdtree"
+    if method == "cells" and n_total > 0:
+        indptr, indices = _cell_search(pts, n_owned, radius)
+    else:
+        pairs = cKDTree(pts).query_pairs(radius, output_type="ndarray")
+        indptr, indices = _pairs_to_csr(pairs.astype(np.int64, copy=False), n_owned, pts,
+                                        radius ** 2)
+    diag = _sort_rows(indptr, indices)
+    return NeighborList(n_owned, n_total, radius, indptr, indices, diag)
+
+
+@njit(cache=True)
+def _cell_search(pts, n_owned, r):
+    """Cell-list search: sorted-by-cell particle order, then a 3x3-cell scan per owned row."""
+    n = pts.shape[0]
+    xmin = pts[:, 0].min()
+    zmin = pts[:, 1].min()
+    ncx = int((pts[:, 0].max() - xmin) / r) + 1
+    ncz = int((pts[:, 1].max() - zmin) / r) + 1
+    cell = np.empty(n, dtype=np.int64)
+    start = np.zeros(ncx * ncz + 1, dtype=np.int64)
+    for k in range(n):
+        c = int((pts[k, 0] - xmin) / r) * ncz + int((pts[k, 1] - zmin) / r)
+        cell[k] = c
+        start[c + 1] += 1
+    for c in range(ncx * ncz):
+        start[c + 1] += start[c]
+    order = np.empty(n, dtype=np.int64)
+    fill = start[:-1].copy()
+    for k in range(n):
+        c = cell[k]
+        order[fill[c]] = k
+        fill[c] += 1
+    r2 = r * r
+    indptr = np.zeros(n_owned + 1, dtype=np.int32)
+    indices = np.empty(0, dtype=np.int32)
+    for sweep in range(2):                       # 0: count, 1: fill
+        if sweep == 1:
+            for i in range(n_owned):
+                indptr[i + 1] += indptr[i]
+            indices = np.empty(indptr[n_owned], dtype=np.int32)
+        for i in range(n_owned):
+            cx = cell[i] // ncz
+            cz = cell[i] % ncz
+            xi = pts[i, 0]
+            zi = pts[i, 1]
+            p = indptr[i]
+            cnt = 0
+            for ax in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                for az in range(max(cz - 1, 0), min(cz + 2, ncz)):
+                    c = ax * ncz + az
+                    for q in range(start[c], start[c + 1]):
+                        j = order[q]
+                        dx = pts[j, 0] - xi
+                        dz = pts[j, 1] - zi
+                        if dx * dx + dz * dz < r2:
+                            if sweep == 1:
+                                indices[p + cnt] = j
+                            cnt += 1
+            if sweep == 0:
+                indptr[i + 1] = cnt
+    return indptr, indices
 
 
 @njit(cache=True)
 def _pairs_to_csr(pairs, n_owned, pts, r2max):
-    """Counting sort of undirected pairs (i < j) into sorted CSR rows of owned particles + self."""
+    """Counting sort of undirected pairs (i < j) into CSR rows of owned particles + self (unsorted)."""
     npair = pairs.shape[0]
     count = np.ones(n_owned, dtype=np.int64)          # the self entry
     keep = np.zeros(npair, dtype=np.bool_)
@@ -122,6 +200,13 @@ def _pairs_to_csr(pairs, n_owned, pts, r2max):
         if j < n_owned:
             indices[fill[j]] = i
             fill[j] += 1
+    return indptr, indices
+
+
+@njit(cache=True)
+def _sort_rows(indptr, indices):
+    """Sort the columns of every row in place; return the position of each row's self entry."""
+    n_owned = indptr.shape[0] - 1
     diag = np.empty(n_owned, dtype=np.int64)
     for i in range(n_owned):
         a = indptr[i]
@@ -137,4 +222,4 @@ def _pairs_to_csr(pairs, n_owned, pts, r2max):
             if indices[p] == i:
                 diag[i] = p
                 break
-    return indptr, indices, diag
+    return diag

@@ -590,7 +590,7 @@ def make_transform(kind: str, bottom: Bottom | Mapping[str, Any] | None = None, 
         ``"identity"``, ``"ellipsoidal"``, ``"bottom_fitted"``, ``"bottom_fitted_ellipsoidal"`` or
         ``"sigma"``.
     bottom : Bottom or mapping, optional
-        Bed profile. Required by the bottom-fitted and sigma kinds, and ignored by the others. A mapping
+        Bed profile. Required by the bottom-fitted and sigma kinds, refused by the others. A mapping
         ``{"kind": ..., **params}`` is passed to :func:`sph2mpi.bottoms.make_bottom`.
     **params
         Constructor parameters: ``alpha`` for the ellipsoidal kinds (or ``H_hat`` and ``H``, giving
@@ -623,6 +623,9 @@ def make_transform(kind: str, bottom: Bottom | Mapping[str, Any] | None = None, 
                 raise ValueError(f"bottom mapping for {what} needs a 'kind' entry, got {bottom!r}")
             bottom = make_bottom(bparams.pop("kind"), **bparams)
         params = dict(params, bottom=bottom)
+    elif bottom is not None:
+        raise ValueError(f"{what} takes no bottom (its bed is flat at z = 0); the kinds built on a "
+                         f"bottom are: {', '.join(k for k, c in TRANSFORMS.items() if c.needs_bottom)}")
     if cls in (Ellipsoidal, BottomFittedEllipsoidal) and ("H_hat" in params or "H" in params):
         if "alpha" in params:
             raise ValueError(f"{what}: give either alpha or (H_hat, H), not both")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sph2mpi.neighbors import build_neighbors
+from sph2mpi.neighbors import METHODS, build_neighbors
 
 
 def brute_force(pos, radius, n_owned):
@@ -11,12 +11,13 @@ def brute_force(pos, radius, n_owned):
     return d < radius
 
 
-@pytest.mark.parametrize("n_owned", [300, 217])
-def test_matches_brute_force_with_ghosts(n_owned):
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("n_owned", [300, 217, 0])
+def test_matches_brute_force_with_ghosts(n_owned, method):
     rng = np.random.default_rng(5)
     pos = rng.uniform(0, 1, (300, 2))
     radius = 0.11
-    nl = build_neighbors(pos, radius, n_owned=n_owned)
+    nl = build_neighbors(pos, radius, n_owned=n_owned, method=method)
     assert nl.indptr.shape == (n_owned + 1,) and nl.n_total == 300
     dense = np.zeros((n_owned, 300), dtype=bool)
     rows = np.repeat(np.arange(n_owned), np.diff(nl.indptr))
@@ -31,6 +32,21 @@ def test_matches_brute_force_with_ghosts(n_owned):
     assert np.array_equal(nl.counts, brute_force(pos, radius, n_owned).sum(1) - 1)
 
 
+def test_far_flung_particle_and_lattice_ties():
+    """A splash particle 1 km away (the cell grid would be huge: the k-d tree takes over) and a
+    perfect lattice, where pairs at exactly the support radius are excluded (strict <)."""
+    g = np.arange(10) * 0.01
+    X, Z = np.meshgrid(g, g)
+    pos = np.column_stack((X.ravel(), Z.ravel()))
+    far = np.vstack((pos, [[1000.0, 0.0]]))
+    a = build_neighbors(far, 0.0301, method="cells")
+    b = build_neighbors(far, 0.0301, method="kdtree")
+    assert np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
+    assert a.counts[-1] == 0
+    c = build_neighbors(pos, 0.03)
+    np.testing.assert_array_equal(c.counts, brute_force(pos, 0.03, len(pos)).sum(1) - 1)
+
+
 def test_bad_input_messages():
     pos = np.zeros((4, 2))
     with pytest.raises(ValueError, match="radius must be > 0"):
@@ -40,5 +56,7 @@ def test_bad_input_messages():
     pos[2, 1] = np.nan
     with pytest.raises(ValueError, match="non-finite position at particle 2"):
         build_neighbors(pos, 1.0)
+    with pytest.raises(ValueError, match="unknown neighbour search method 'octree'; known: cells, kdtree"):
+        build_neighbors(np.zeros((4, 2)), 1.0, method="octree")
     with pytest.raises(ValueError, match=r"shape \(N, 2\)"):
         build_neighbors(np.zeros((3, 3)), 1.0)

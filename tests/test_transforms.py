@@ -399,8 +399,9 @@ def test_registry_and_factory():
     assert make_transform("bottom_fitted_ellipsoidal", bottom=COS, H_hat=0.5, H=0.25) == t
     s = make_transform("sigma", bottom=COS, eta0=0.25, H_hat=0.25, D_min=0.02)
     assert s == CASES["sigma"][0]
-    # a bottom is accepted and ignored by transforms that do not use one
-    assert make_transform("ellipsoidal", bottom=COS, alpha=2.0) == Ellipsoidal(2.0)
+    # a bottom given to a transform that has none is refused, not silently ignored
+    with pytest.raises(ValueError, match="transform 'ellipsoidal' takes no bottom.*bottom_fitted"):
+        make_transform("ellipsoidal", bottom=COS, alpha=2.0)
     assert repr(Ellipsoidal(2.5)) == "Ellipsoidal(alpha=2.5)"
 
 

@@ -1,0 +1,34 @@
+"""Process-level tuning for the application entry points (``python -m sph2mpi``, ``bench/``).
+
+Never called on import: a library must not change its host process behind its back.
+"""
+
+import ctypes
+import ctypes.util
+
+_M_TRIM_THRESHOLD = -1
+_M_MMAP_MAX = -4
+
+
+def tune_malloc():
+    """Keep large arrays on the heap so that each time step reuses the previous step's memory.
+
+    glibc serves every allocation above its mmap threshold (at most 32 MB) with a fresh ``mmap``,
+    so a per-step operator array of 4e5 particles x 27 neighbours (86 MB) is page-faulted anew
+    every step. Measured with ``./run bench operators``: the neighbour + gradient1 + SPH(2) build
+    costs 1.69 us/particle at 1e5 and 1.86 at 4e5 without this, 1.69 and 1.66 with it (time ratio
+    4.45 -> 3.95 for 4x the particles). Sets ``M_MMAP_MAX = 0`` and a 2 GiB trim threshold;
+    returns ``False`` (and changes nothing) where glibc's ``mallopt`` is not available.
+    """
+    name = ctypes.util.find_library("c")
+    if not name:
+        return False
+    try:
+        libc = ctypes.CDLL(name)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
+    ok = mallopt(_M_MMAP_MAX, 0) == 1
+    ok &= mallopt(_M_TRIM_THRESHOLD, 2 ** 31 - 1) == 1
+    return bool(ok)
