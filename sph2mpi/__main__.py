@@ -1,24 +1,126 @@
-"""Command line: ``python -m sph2mpi [--version]``.
+"""Command line: ``python -m sph2mpi case.yaml [--quiet] [--end T] [PETSc options]``.
 
-Running a case file arrives with the ISPH solver (issue 3); this entry point already exists so the
-console script ``sph2mpi`` is installed and stable.
+Everything after the case file that starts with a single ``-`` goes to PETSc's options database
+(with its value, if the next word is not an option), so ``-ppe_ksp_type bcgs``, ``-ppe_ksp_monitor``
+and ``-log_view`` work as PETSc users expect. The case's ``solver:`` block sets defaults under the
+prefix ``ppe_``; the command line wins. Options nothing has used (a misspelled
+``-ppe_ksp_tpye``) are reported as a warning when the run ends.
+
+Exit codes: 0 done; 2 bad input (one line naming the key, the value and what is allowed);
+3 the run went unstable or the pressure solve failed (the message says where and when; every frame
+written before stays readable).
 """
 
-import argparse
 import sys
 
 from . import __version__
-from .runtime import tune_malloc
+
+USAGE = """usage: python -m sph2mpi CASE.yaml [--quiet] [--end T] [--steps N] [PETSc options]
+       python -m sph2mpi --print-default-case | --version | --help
+
+Runs the ISPH case CASE.yaml. PETSc options (single dash) configure the pressure solve, e.g.
+  -ppe_ksp_type bcgs -ppe_pc_hypre_boomeramg_strong_threshold 0.5 -ppe_ksp_monitor -log_view
+  --quiet        no progress line
+  --end T        stop at simulated time T instead of the case's time.end
+  --steps N      stop after N steps
+"""
+
+
+class UsageError(Exception):
+    pass
+
+
+def split_argv(argv):
+    """``(case_path, our_options, petsc_argv)`` from the words after the program name."""
+    case = None
+    ours = {"quiet": False, "end": None, "steps": None}
+    petsc = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in ("--quiet", "-q"):
+            ours["quiet"] = True
+        elif a in ("--end", "--steps"):
+            if i + 1 >= len(argv):
+                raise UsageError(f"{a} needs a value")
+            key = a[2:]
+            try:
+                ours[key] = float(argv[i + 1]) if key == "end" else int(argv[i + 1])
+            except ValueError:
+                raise UsageError(f"{a}: expected a number, got {argv[i + 1]!r}") from None
+            i += 1
+        elif a.startswith("--"):
+            raise UsageError(f"unknown option {a} (PETSc options take a single dash)")
+        elif a.startswith("-") and not _is_number(a):
+            petsc.append(a)
+            if i + 1 < len(argv) and (not argv[i + 1].startswith("-") or _is_number(argv[i + 1])):
+                petsc.append(argv[i + 1])
+                i += 1
+        elif case is None:
+            case = a
+        else:
+            raise UsageError(f"unexpected argument {a!r} (one case file per run)")
+        i += 1
+    return case, ours, petsc
+
+
+def _is_number(s):
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(
-        prog="sph2mpi",
-        description="MPI-parallel ISPH solver with SPH(2) operators and vertical coordinate transforms.")
-    parser.add_argument("--version", action="version", version=f"sph2mpi {__version__}")
-    parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(USAGE, end="")
+        return 0 if argv else 2
+    if argv[0] == "--version":
+        print(f"sph2mpi {__version__}")
+        return 0
+    if argv[0] == "--print-default-case":
+        from .case import DEFAULT_CASE_TEXT
+        print(DEFAULT_CASE_TEXT, end="")
+        return 0
+    try:
+        case_path, ours, petsc_argv = split_argv(argv)
+        if case_path is None:
+            raise UsageError("no case file given")
+    except UsageError as exc:
+        print(f"sph2mpi: error: {exc}\n{USAGE}", end="", file=sys.stderr)
+        return 2
+    import petsc4py
+    petsc4py.init([sys.argv[0]] + petsc_argv)
+
+    from .case import CaseError
+    from .isph import UnstableRun
+    from .ppe import PPEError, unused_options
+    from .runtime import tune_malloc
+    from .simulation import load_case
     tune_malloc()
-    parser.print_help()
+    try:
+        sim = load_case(case_path)
+        summary = sim.run(end=ours["end"], max_steps=ours["steps"], quiet=ours["quiet"])
+    except CaseError as exc:
+        print(f"sph2mpi: error: {exc}", file=sys.stderr)
+        return 2
+    except NotImplementedError as exc:
+        print(f"sph2mpi: error: {exc}", file=sys.stderr)
+        return 2
+    except (UnstableRun, PPEError) as exc:
+        print(f"sph2mpi: run stopped: {exc}", file=sys.stderr)
+        return 3
+    finally:
+        left = unused_options()
+        if left:
+            print("sph2mpi: warning: PETSc option(s) given but never used (misspelled?): "
+                  + " ".join("-" + name for name in left), file=sys.stderr)
+    if not ours["quiet"]:
+        print(f"wrote {summary.frames} frames to {summary.output} "
+              f"({summary.steps} steps, {summary.wall_seconds:.1f} s wall, "
+              f"{summary.particle_steps_per_second:.3g} particle-steps/s)")
     return 0
 
 

@@ -183,18 +183,20 @@ def laplacian0(st):
     return st.csr(d)
 
 
-def gradient1(st, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS):
+def gradient1(st, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS, force_fallback=None):
     """First-order corrected gradient (METHOD.md eq. 10).
 
     ``<grad phi>^(1)_i = sum_j V_j phi_ij L_i grad w_ij`` with ``L_i = B_i^-1`` and
     ``B_i = sum_j V_j grad w_ij r_ij^T``; exact for linear fields wherever ``B_i`` is invertible.
-    Rows failing the fallback test (module docstring) use ``L_i = I``.
+    Rows failing the fallback test (module docstring), or with ``force_fallback[i]`` set (splash
+    particles, METHOD.md §6.2), use ``L_i = I``.
     """
     n = st.nl.n_owned
+    force = _force_mask(force_fallback, n)
     dx, dz = np.empty(st.nl.nnz), np.empty(st.nl.nnz)
     L = np.empty((n, 2, 2))
     fallback = np.empty(n, dtype=np.bool_)
-    _grad1_rows(*st._args(), float(det_min), int(min_neighbors), dx, dz, L, fallback)
+    _grad1_rows(*st._args(), float(det_min), int(min_neighbors), force, dx, dz, L, fallback)
     return Gradient(st.csr(dx), st.csr(dz), L, fallback)
 
 
@@ -210,10 +212,7 @@ def sph2(st, grad1, cond_max=SPH2_COND_MAX, min_neighbors=SPH2_MIN_NEIGHBORS, fo
     Espanol-Revenga weights of eq. 22 instead.
     """
     n = st.nl.n_owned
-    force = np.zeros(n, dtype=np.bool_) if force_fallback is None else \
-        np.ascontiguousarray(force_fallback, dtype=np.bool_)
-    if force.shape != (n,):
-        raise ValueError(f"force_fallback must have shape ({n},), got {force.shape}")
+    force = _force_mask(force_fallback, n)
     dxx, dzz, dxz = (np.empty(st.nl.nnz) for _ in range(3))
     cond = np.empty(n)
     fallback = np.empty(n, dtype=np.bool_)
@@ -233,6 +232,27 @@ def espanol_revenga(st):
     _er_rows(*st._args(), dxx, dzz, dxz)
     return Hessian(st.csr(dxx), st.csr(dzz), st.csr(dxz), np.zeros(n, dtype=np.bool_),
                    np.full(n, np.nan))
+
+
+def indicators(st):
+    """Free-surface indicators (METHOD.md §6.2, §5 step 2), one pass over the neighbour list.
+
+    Returns ``(div_r, number_density)``: the position divergence
+    ``d_i = sum_j V_j r_ij . grad w_ij`` (2 in the interior, ~1.24 on a flat top row) and
+    ``n_i = sum_j V_j w_ij + V_i W(0)`` (self included).
+    """
+    n = st.nl.n_owned
+    d, nd = np.empty(n), np.empty(n)
+    _indicator_rows(*st._args(), d, nd)
+    return d, nd
+
+
+def _force_mask(force_fallback, n):
+    force = np.zeros(n, dtype=np.bool_) if force_fallback is None else \
+        np.ascontiguousarray(force_fallback, dtype=np.bool_)
+    if force.shape != (n,):
+        raise ValueError(f"force_fallback must have shape ({n},), got {force.shape}")
+    return force
 
 
 def _uncorrected(st, dx, dz):
@@ -296,7 +316,25 @@ def _pair_rows(kid, h, indptr, indices, diag, pos, vol, mode, out_a, out_b):
 
 
 @njit(cache=True)
-def _grad1_rows(kid, h, indptr, indices, diag, pos, vol, det_min, min_nb, out_x, out_z, L, fb):
+def _indicator_rows(kid, h, indptr, indices, diag, pos, vol, d, nd):
+    w0, unused = w_dwdr(kid, 0.0, h)
+    for i in range(indptr.shape[0] - 1):
+        sd = 0.0
+        sn = vol[i] * w0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j == i:
+                continue
+            rx, rz, r, w, f = _pair(kid, h, pos, i, j)
+            sd += vol[j] * f * r * r
+            sn += vol[j] * w
+        d[i] = sd
+        nd[i] = sn
+
+
+@njit(cache=True)
+def _grad1_rows(kid, h, indptr, indices, diag, pos, vol, det_min, min_nb, force, out_x, out_z,
+                L, fb):
     for i in range(indptr.shape[0] - 1):
         b00 = 0.0
         b01 = 0.0
@@ -315,7 +353,7 @@ def _grad1_rows(kid, h, indptr, indices, diag, pos, vol, det_min, min_nb, out_x,
             b11 += gz * rz
         det = b00 * b11 - b01 * b10
         nnb = indptr[i + 1] - indptr[i] - 1
-        if nnb < min_nb or not det >= det_min:
+        if force[i] or nnb < min_nb or not det >= det_min:
             fb[i] = True
             l00, l01, l10, l11 = 1.0, 0.0, 0.0, 1.0
         else:

@@ -1,0 +1,126 @@
+# sph2mpi default case: every key, what it means, its unit and its allowed values.
+#
+# A case file holds only the keys it changes; it is merged over this file:
+#   * maps merge key by key and the case file wins; unknown keys are errors;
+#   * lists (fluid, output.fields, output.gauges) replace the default list;
+#   * a map whose `kind` changes (transform, transform.bottom) replaces the default map as a whole,
+#     because its parameters belong to the kind;
+#   * solver options are merged option by option.
+# Units: SI. Lengths are metres in REAL space unless stated; times are simulated seconds unless stated.
+# Numbers: integers are accepted where a real number is expected; 1e-6 and 1.0e-6 are both numbers.
+
+# Name of the case; replaces "{name}" in output.directory. Letters, digits, '_', '.', '+', '-'.
+name: case
+
+domain:                    # the tank: two vertical side walls and their height
+  x_min: 0.0               # real x [m] of the left side wall (its dummy columns sit outside, x < x_min)
+  x_max: 0.5               # real x [m] of the right side wall; > x_min
+  # Real height [m] up to which the side-wall dummy columns extend (METHOD.md §6.1);
+  # must be above every fluid level.
+  z_top: 0.5
+
+resolution:                # particle spacing, kernel and wall layers
+  # Particle spacing [m] in ANALYSIS space (METHOD.md §4.1), > 0. The real vertical spacing is dx/alpha.
+  dx: 0.01
+  # Smoothing kernel: wendland_c2 (h = 1.5 dx, support 2h) or quintic_spline (h = dx, support 3h).
+  kernel: wendland_c2
+  # Smoothing length in units of dx (h = h_ratio dx), > 0; null = the kernel's own ratio.
+  h_ratio: null
+  # Layers of dummy particles behind every wall (METHOD.md §6.1), integer >= 1;
+  # null = ceil(support radius / dx), i.e. 3 for wendland_c2 at its own h.
+  wall_layers: null
+
+transform:                 # vertical coordinate transform and bed
+  # Vertical coordinate transform z_hat = alpha(x) z + beta(x) (METHOD.md §3.5, §8). Its parameters
+  # sit directly under `transform:`, e.g.  transform: {kind: ellipsoidal, alpha: 2.5}
+  #   identity                   alpha = 1, beta = 0; no parameters
+  #   ellipsoidal                constant alpha: `alpha` (> 0), or `H_hat` and `H` [m] (alpha = H_hat/H)
+  #   bottom_fitted              alpha = 1, beta = -h(x); uses `bottom`
+  #   bottom_fitted_ellipsoidal  constant alpha, beta = -alpha h(x): `alpha` (or H_hat, H); uses `bottom`
+  #   sigma                      bed -> z_hat = 0, still level -> z_hat = H_hat: `eta0` [m] (still level),
+  #                              `H_hat` [m] (> 0), `D_min` [m] (> 0, shoreline depth cap); uses `bottom`
+  kind: identity
+  # Bed profile h(x) [m, real z] (METHOD.md §3.5, eq. 28). identity and ellipsoidal have a flat bed at
+  # z = 0 and accept only this default. Kinds and their parameters:
+  #   flat              z0: bed elevation [m]
+  #   cosine            R: amplitude [m], Lx: wavelength [m] (> 0); h = R cos(2 pi x / Lx)
+  #   piecewise_linear  points: [[x, h], ...] [m] (>= 2, x increasing), smooth_width: half-width [m]
+  #                     (> 0) of the C2 smoothing of every kink
+  #   tabulated         x: [...] [m] (>= 4, increasing), h: [...] [m]; natural cubic spline
+  bottom:
+    kind: flat             # flat, cosine, piecewise_linear or tabulated (parameters above)
+    z0: 0.0                # bed elevation [m] of the flat bed
+
+# Water at rest at t = 0: at least one region. Each fills from the bed h(x) up to `level` for
+# x0 <= x <= x1; regions must not overlap in x.
+fluid:
+  - x: [0.0, 0.5]          # [x0, x1], real [m]: x0 < x1, inside [domain.x_min, domain.x_max]
+    level: 0.25            # real z [m] of the still free surface: above the bed somewhere, below domain.z_top
+    velocity: [0.0, 0.0]   # initial real velocity (u, w) [m/s]
+
+physics:                   # material constants (METHOD.md §9: water)
+  rho: 1000.0              # reference density rho0 [kg/m^3], > 0
+  nu: 1.0e-6               # kinematic viscosity [m^2/s], >= 0
+  gravity: 9.81            # gravitational acceleration g [m/s^2], >= 0, pointing to -z
+
+# Operator set (METHOD.md §2.6, seed Table 1):
+#   proposed      SPH(2) second derivatives, first-order pressure gradient (eq. 10)
+#   conventional  Espanol-Revenga second derivatives (eq. 22), sum-form pressure gradient (eq. 8)
+scheme: proposed
+
+# Free-surface detection by the analysis-space position divergence d = div_hat r_hat (METHOD.md §6.2):
+# interior ~2.0, top row ~1.24, second row ~1.82.
+free_surface:
+  threshold: 1.7           # d < threshold -> free-surface particle (p = 0, Dirichlet); in (0, 2)
+  splash: 0.4              # d < splash -> splash particle (p = 0, no SPH(2), L = I); in [0, threshold)
+  min_neighbors: 8         # fewer neighbours than this -> splash particle; integer >= 0
+
+# Stabilisation: every item is OFF unless the case asks for it (model only what the scene requires).
+stabilisation:
+  # Density-relaxation coefficient of the PPE source gamma rho0 (1 - n/n0) / dt^2 (METHOD.md §5 step 8,
+  # §5.1), applied only to particles without a free-surface neighbour; in [0, 1); 0 = off.
+  gamma: 0.0
+  ops:                     # optimized particle shifting in analysis space (METHOD.md §7.1)
+    enabled: false         # true or false
+    A: 2.0                 # diffusion coefficient, D = A h |v_hat| dt; > 0
+    max_shift: 0.1         # limiter |delta r_hat| <= max_shift dx; in (0, 0.5] (units of dx)
+    R: 0.2                 # tensile-correction amplitude; >= 0
+    n: 4                   # tensile-correction exponent; integer >= 1
+  ds:                      # dynamic stabilisation, pairwise repulsion (METHOD.md §7.2)
+    enabled: false         # true or false
+    d_ds: 0.8              # minimum pair distance restored; in (0, 1) (units of dx)
+  xsph:                    # XSPH smoothing of the advection velocity (METHOD.md §7.3)
+    enabled: false         # true or false
+    epsilon: 0.05          # XSPH coefficient; in [0, 0.5]
+
+# Time stepping (METHOD.md §5.1): dt = min of the four bounds below.
+time:
+  end: 1.0                 # end time [s]; >= 0
+  cfl: 0.1                 # C_CFL in dt <= C_CFL dx / max|v_hat|; in (0, 1]
+  viscous: 0.125           # coefficient of dx^2 / (nu max(alpha^2 + s^2)); in (0, 1]
+  gravity_wave: 0.25       # coefficient of sqrt(h / (alpha_max g)); in (0, 1]
+  dt_max: 5.0e-4           # largest dt [s]; > 0 (5e-4 s suits dx = 1 cm; scale it with dx)
+  fixed_dt: false          # true: dt = dt_max every step (hydrostatic tests); false: adaptive
+
+output:                    # frames, gauges, progress lines
+  directory: runs/{name}   # output directory (relative to the working directory); "{name}" -> case name
+  interval: 0.1            # simulated time between frames [s]; > 0
+  # Particle fields written in every frame, any of: position, velocity, pressure, kind, id, volume,
+  # free_surface, analysis_position (each at most once).
+  fields: [position, velocity, pressure, kind, id]
+  # Water-level gauges, e.g. [{name: centre, x: 0.25}]: name unique (letters, digits, '_', '.', '+',
+  # '-'), x real [m] strictly between domain.x_min and domain.x_max.
+  gauges: []
+  gauge_interval: null     # simulated time between gauge samples [s], > 0; null = every step
+  progress_interval: 1.0   # wall-clock time between progress lines [s]; >= 0 (0 = every step)
+
+# PETSc options of the pressure solve (METHOD.md §5.2), without the leading '-'. Nested maps are joined
+# with '_' (pc: {hypre: {boomeramg: {strong_threshold: 0.5}}} -> pc_hypre_boomeramg_strong_threshold);
+# names use lower-case letters, digits and '_'. Values become strings (true/false -> "true"/"false";
+# null = a flag without value). Options on the command line override these.
+solver:
+  ksp_type: gmres          # Krylov method (the PPE matrix is non-symmetric)
+  ksp_rtol: 1.0e-8         # relative residual tolerance
+  ksp_max_it: 500          # iteration limit
+  pc_type: hypre           # preconditioner package
+  pc_hypre_type: boomeramg # algebraic multigrid (METHOD.md §5.2)

@@ -1,0 +1,289 @@
+"""One projection-ISPH time step with the stabilised PPE (METHOD.md §5, seed eqs. 1-4 and 9).
+
+neighbours -> free-surface indicators -> operators (scheme) -> dummy velocities -> viscosity ->
+predictor -> divergence -> PPE (Dirichlet p = 0 on the free surface, Neumann/hydrostatic wall rows)
+-> pressure gradient and correction -> DS -> XSPH advection velocity -> position update (real
+space) -> OPS shifting -> wall reflection safety net -> stability checks.
+
+Every per-particle operation is a numpy array expression, a sparse mat-vec or a numba kernel.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import ppe, schemes
+from .ds import ds_velocity
+from .kernels import Kernel
+from .neighbors import build_neighbors
+from .operators import Stencil, indicators, interpolation
+from .ops import ops_shift, surface_normals
+from .particles import FLUID, Particles
+
+
+class UnstableRun(RuntimeError):
+    """The run went unstable; the message says where (particle, position) and when (step, time)."""
+
+
+@dataclass(frozen=True)
+class StepConfig:
+    """Everything a step needs (built from the case by :mod:`sph2mpi.simulation`)."""
+
+    transform: object
+    kernel: Kernel
+    dx: float                    # analysis spacing
+    h: float                     # smoothing length
+    x_min: float
+    x_max: float
+    z_top: float
+    wall_layers: int
+    rho: float
+    nu: float
+    gravity: float
+    scheme: str = "proposed"
+    fs_threshold: float = 1.7
+    fs_splash: float = 0.4
+    fs_min_neighbors: int = 8
+    gamma: float = 0.0
+    ops: bool = False
+    ops_A: float = 2.0
+    ops_R: float = 0.2
+    ops_n: int = 4
+    ops_max_shift: float = 0.1
+    ds: bool = False
+    ds_d: float = 0.8
+    xsph: bool = False
+    xsph_eps: float = 0.05
+    cfl: float = 0.1
+    viscous: float = 0.125
+    gravity_wave: float = 0.25
+    dt_max: float = 5e-4
+    fixed_dt: bool = False
+
+    @property
+    def support(self):
+        return self.kernel.support_radius(self.h)
+
+
+@dataclass
+class StepInfo:
+    """What one step did (for progress lines and monitors)."""
+
+    dt: float
+    ksp_iterations: int
+    n_surface: int
+    n_splash: int
+    grad_fallback: int
+    sph2_fallback: int
+    max_speed: float
+
+
+def reference_density(kernel, dx, h):
+    """``n0 = sum_j V W(|r_ij|)`` over a perfect lattice of spacing dx, self included (§4.1)."""
+    m = int(np.ceil(kernel.support_radius(h) / dx)) + 1
+    g = np.arange(-m, m + 1) * dx
+    X, Z = np.meshgrid(g, g)
+    return float(np.sum(kernel.w(np.hypot(X, Z), h)) * dx * dx)
+
+
+class ISPH:
+    """The stabilised projection ISPH step of METHOD.md §5 for one rank's particles."""
+
+    def __init__(self, cfg, solver):
+        self.cfg = cfg
+        self.solver = solver
+        self.n0 = reference_density(cfg.kernel, cfg.dx, cfg.h)
+        self.g_vec = np.array([0.0, -cfg.gravity])
+        # beyond this a fluid particle has left the scene (outside the dummy layers)
+        self._escape = cfg.wall_layers * cfg.dx
+        self.last_surface = None
+
+    # ------------------------------------------------------------------------------------------
+    def analysis(self, P):
+        """Analysis positions ``(x, alpha z + beta)`` of all rows (METHOD.md eq. 16)."""
+        x, z = P.x[:, 0], P.x[:, 1]
+        return np.column_stack((x, self.cfg.transform.to_analysis(x, z)))
+
+    def time_step(self, P):
+        """``dt = min(C dx/max|v_hat|, c_nu dx^2/(nu max(alpha^2+s^2)), c_g sqrt(h/(alpha_max g)),
+        dt_max)`` over fluid particles (METHOD.md §5.1); ``dt_max`` when ``fixed_dt``."""
+        c = self.cfg
+        if c.fixed_dt:
+            return c.dt_max
+        f = P.kind[:P.n_owned] == FLUID
+        x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
+        T = c.transform
+        u, w = P.v[:P.n_owned][f, 0], P.v[:P.n_owned][f, 1]
+        uh, wh = T.velocity_to_analysis(x, z, u, w)
+        vmax = float(np.sqrt(np.max(uh * uh + wh * wh, initial=0.0)))
+        alpha = T.alpha(x)
+        s = T.s(x, z)
+        dt = c.dt_max
+        if vmax > 0:
+            dt = min(dt, c.cfl * c.dx / vmax)
+        stretch = float(np.max(alpha * alpha + s * s, initial=1.0))
+        if c.nu > 0:
+            dt = min(dt, c.viscous * c.dx * c.dx / (c.nu * stretch))
+        if c.gravity > 0:
+            dt = min(dt, c.gravity_wave * np.sqrt(c.h / (float(np.max(alpha, initial=1.0)) * c.gravity)))
+        return dt
+
+    # ------------------------------------------------------------------------------------------
+    def step(self, P, dt, t=0.0, step_no=0):
+        """Advance ``P`` (all rows owned: serial) by ``dt`` in place; returns a :class:`StepInfo`."""
+        c = self.cfg
+        T = c.transform
+        n = P.n_owned
+        fluid = P.kind == FLUID
+        wall = ~fluid
+        x, z = P.x[:, 0], P.x[:, 1]
+        pos_hat = self.analysis(P)
+        with ppe.event("neighbours"):
+            nl = build_neighbors(pos_hat, c.support, n_owned=n)
+        st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h)
+        with ppe.event("operators"):
+            div_r, number_density = indicators(st)
+            splash = fluid[:n] & ((div_r < c.fs_splash) | (nl.counts < c.fs_min_neighbors))
+            surface = fluid[:n] & (div_r < c.fs_threshold)
+            self.last_surface = surface
+            ops = schemes.build(c.scheme, st, T, x[:n], z[:n], splash)
+            shepard = _shepard(ops.interp, fluid, wall[:n])
+        row = np.repeat(np.arange(n), np.diff(nl.indptr))
+
+        # viscous term with no-slip dummy velocities v_w = 2 v_wall - sum_f w_wf v_f (step 3-4)
+        v = P.v
+        v_visc = np.where(wall[:, None], -(shepard @ v), v)
+        visc = c.nu * np.column_stack((ops.lap @ v_visc[:, 0], ops.lap @ v_visc[:, 1]))
+        # predictor (step 5); dummies copy it, zero gradient (step 6, note A)
+        vstar = v.copy()
+        vstar[fluid] = v[fluid] + dt * (visc[fluid[:n]] + self.g_vec)
+        vstar[wall] = (shepard @ np.where(fluid[:, None], vstar, 0.0))[wall[:n]]
+        div = ops.divergence(vstar)
+
+        # PPE rows (step 8)
+        interior = fluid[:n] & ~surface
+        has_fluid = np.asarray(shepard.sum(axis=1)).ravel() > 0.5
+        wall_rows = wall[:n] & has_fluid
+        data = np.where(interior[row], ops.lap.data, 0.0)
+        data -= np.where(wall_rows[row], shepard.data, 0.0)
+        data[nl.diag[~interior]] = 1.0
+        rhs = np.zeros(n)
+        near_surface = (st.csr(np.ones(nl.nnz)) @ surface.astype(float)) > 0
+        gamma = np.where(near_surface, 0.0, c.gamma)
+        rhs[interior] = (c.rho / dt * div + gamma * c.rho * (1.0 - number_density / self.n0)
+                         / dt ** 2)[interior]
+        rhs[wall_rows] = (c.rho * c.gravity * (shepard @ z - z[:n]))[wall_rows]
+        p = self.solver.solve(nl.indptr, nl.indices, data, rhs, P.p[:n], step=step_no, time=t)
+        P.p[:n] = p
+
+        # correction with the scheme's pressure gradient (steps 9-10)
+        grad_p = ops.pressure_gradient(P.p)
+        vnew = vstar.copy()
+        vnew[wall] = 0.0
+        vnew[fluid] = vstar[fluid] - dt / c.rho * grad_p[fluid[:n]]
+        alpha_i, s_i = ops.alpha, ops.s
+        if c.ds:                                              # step 11
+            mass = c.rho * P.vol / T.alpha(x)
+            dvh = ds_velocity(st, mass, fluid, c.ds_d * c.dx, dt)
+            vnew[:n, 0] += dvh[:, 0]
+            vnew[:n, 1] += (dvh[:, 1] - s_i * dvh[:, 0]) / alpha_i
+        v_adv = vnew
+        if c.xsph:                                            # step 12
+            mirrored = np.where(wall[:, None], -(shepard @ vnew), vnew)
+            W = ops.interp
+            wsum = np.asarray(W.sum(axis=1)).ravel()
+            v_adv = vnew + c.xsph_eps * np.column_stack(
+                (W @ mirrored[:, 0] - wsum * vnew[:n, 0], W @ mirrored[:, 1] - wsum * vnew[:n, 1]))
+        P.v[:] = vnew
+        # position update in real space (step 13)
+        P.x[fluid] += dt * v_adv[fluid]
+        if c.ops:                                             # step 14
+            self._shift(P, fluid, dt, surface, splash)
+        self._reflect(P, fluid)
+        self._check(P, fluid, t + dt, step_no)
+        speed = np.sqrt(np.max(np.sum(P.v[fluid] ** 2, axis=1), initial=0.0))
+        return StepInfo(dt, self.solver.iterations, int(surface.sum()), int(splash.sum()),
+                        ops.grad1.n_fallback, ops.hessian.n_fallback, float(speed))
+
+    # ------------------------------------------------------------------------------------------
+    def _shift(self, P, fluid, dt, surface, splash):
+        """OPS at the new positions (new neighbour search), analysis space (METHOD.md §7.1)."""
+        from .operators import gradient1
+        c = self.cfg
+        T = c.transform
+        n = P.n_owned
+        pos_hat = self.analysis(P)
+        nl = build_neighbors(pos_hat, c.support, n_owned=n)
+        st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h)
+        g1 = gradient1(st)
+        conc = interpolation(st, include_self=False) @ np.ones(P.n)
+        normal = surface_normals(g1, conc)
+        x, z = P.x[:n, 0], P.x[:n, 1]
+        uh, wh = T.velocity_to_analysis(x, z, P.v[:n, 0], P.v[:n, 1])
+        shift = ops_shift(st, normal, surface, splash, fluid, np.hypot(uh, wh), dt, c.dx,
+                          c.ops_A, c.ops_R, c.ops_n, c.ops_max_shift)
+        f = fluid[:n]
+        xh = pos_hat[:n, 0] + shift[:, 0]
+        zh = pos_hat[:n, 1] + shift[:, 1]
+        P.x[:n, 0] = np.where(f, xh, P.x[:n, 0])
+        P.x[:n, 1] = np.where(f, T.to_real(xh, zh), P.x[:n, 1])
+
+    def _reflect(self, P, fluid):
+        """Safety net (METHOD.md §5 step 15): mirror fluid particles that crossed the analysis bed
+        or a side wall back inside and reverse their normal velocity component."""
+        c = self.cfg
+        T = c.transform
+        idx = np.flatnonzero(fluid)
+        x, z = P.x[idx, 0], P.x[idx, 1]
+        u, w = P.v[idx, 0], P.v[idx, 1]
+        lo, hi = x < c.x_min, x > c.x_max
+        x = np.where(lo, 2 * c.x_min - x, np.where(hi, 2 * c.x_max - x, x))
+        u = np.where(lo | hi, -u, u)
+        zh = T.to_analysis(x, z)
+        uh, wh = T.velocity_to_analysis(x, z, u, w)
+        below = zh < 0
+        zh = np.where(below, -zh, zh)
+        wh = np.where(below, -wh, wh)
+        z = T.to_real(x, zh)
+        P.x[idx, 0], P.x[idx, 1] = x, z
+        P.v[idx, 0], P.v[idx, 1] = T.velocity_to_real(x, z, uh, wh)
+
+    def _check(self, P, fluid, t, step_no):
+        """Stop with a diagnostic when the state is not finite, a particle escaped the scene, or the
+        pressure blew up (|p| > 100 x the hydrostatic pressure of the full tank)."""
+        c = self.cfg
+        bad = ~np.all(np.isfinite(P.x), axis=1) | ~np.all(np.isfinite(P.v), axis=1) | \
+            ~np.isfinite(P.p)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise UnstableRun(f"non-finite state at step {step_no}, t = {t:.6g} s: particle "
+                              f"{P.gid[i]} at {_fmt(P.x[i])}, v = {_fmt(P.v[i])}, p = {P.p[i]:.4g} "
+                              f"({int(bad.sum())} particles affected)")
+        out = fluid & ((P.x[:, 0] < c.x_min - self._escape) | (P.x[:, 0] > c.x_max + self._escape))
+        if out.any():
+            i = int(np.flatnonzero(out)[0])
+            raise UnstableRun(f"particle {P.gid[i]} escaped through a side wall at step {step_no}, "
+                              f"t = {t:.6g} s: x = {_fmt(P.x[i])}, v = {_fmt(P.v[i])}")
+        p_scale = c.rho * max(c.gravity, 1.0) * max(c.z_top - float(P.x[:, 1].min()), c.dx)
+        big = np.abs(P.p) > 100.0 * p_scale
+        if big.any():
+            i = int(np.argmax(np.abs(P.p)))
+            raise UnstableRun(f"pressure blow-up at step {step_no}, t = {t:.6g} s: p = {P.p[i]:.4g} Pa "
+                              f"at particle {P.gid[i]}, x = {_fmt(P.x[i])} (limit {100 * p_scale:.3g} Pa)")
+
+
+def _shepard(interp, fluid_cols, wall_rows):
+    """Shepard weights ``w_wf = V_f w_wf / sum_f V_f w_wf`` of wall rows over fluid columns
+    (METHOD.md §5 step 3; volume-weighted), zero rows for fluid rows; same CSR pattern."""
+    data = np.where(fluid_cols[interp.indices], interp.data, 0.0)
+    m = sp.csr_matrix((data, interp.indices, interp.indptr), shape=interp.shape)
+    rowsum = np.asarray(m.sum(axis=1)).ravel()
+    scale = np.where(wall_rows & (rowsum > 0), 1.0 / np.where(rowsum > 0, rowsum, 1.0), 0.0)
+    row = np.repeat(np.arange(interp.shape[0]), np.diff(interp.indptr))
+    m.data = data * scale[row]
+    return m
+
+
+def _fmt(a):
+    return "(" + ", ".join(f"{float(x):.4g}" for x in a) + ")"

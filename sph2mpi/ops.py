@@ -1,0 +1,103 @@
+"""Optimised particle shifting, OPS (Khayyer, Gotoh & Shimizu 2017; METHOD.md §7.1, a
+reconstruction from Lind et al. 2012, Skillen et al. 2013 and the DualSPHysics+ implementation).
+
+All in analysis space::
+
+    grad C_i = sum_j V_j [1 + R (w_ij / W(dx))^n] grad w_ij              (tensile-corrected)
+    n_i      = -gC_i / |gC_i|,  gC = <grad C>^(1),  C_i = sum_j V_j w_ij   (outward normal)
+    inner:                      dr_i = -D_i grad C_i
+    free surface and vicinity:  dr_i = -D_i (I - n_i n_i^T) grad C_i      (tangential only)
+    splash, and surface corners (a surface neighbour's normal more than 30 deg off): dr_i = 0
+    D_i = A h |v_hat_i| dt;  |dr_i| <= max_shift * dx
+
+Vicinity: non-surface particles within ``r_c - dx/2`` of a surface particle.
+"""
+
+import numpy as np
+from numba import njit
+
+from .kernels import w_dwdr
+
+_COS30 = np.cos(np.pi / 6.0)
+
+
+def surface_normals(grad1, conc):
+    """Outward unit normals ``n_i = -<grad C>^(1)_i / |.|`` (METHOD.md §7.1, DualSPHysics+ form).
+
+    ``conc`` is the concentration ``C_j = sum_k V_k w_jk`` on all columns (owned + ghosts); rows
+    with a vanishing gradient get a zero normal.
+    """
+    gC = grad1.apply(conc)
+    norm = np.linalg.norm(gC, axis=1)
+    return np.where(norm[:, None] > 0, -gC / np.where(norm > 0, norm, 1.0)[:, None], 0.0)
+
+
+def ops_shift(st, normal, surface, splash, movable, speed_hat, dt, dx, A=2.0, R=0.2, n=4,
+              max_shift=0.1):
+    """Analysis-space shift ``(n_owned, 2)`` of METHOD.md §7.1 for the owned rows.
+
+    Parameters
+    ----------
+    st : stencil at the current positions.
+    normal : (n_total, 2) outward normals (:func:`surface_normals`, ghosts included).
+    surface, splash, movable : (n_total,) bool masks (free surface, splash, fluid).
+    speed_hat : (n_owned,) analysis-space speed |v_hat|; dt, dx : step and spacing.
+    A, R, n, max_shift : D = A h |v_hat| dt; tensile term R (w/W(dx))^n; limiter in units of dx.
+    """
+    nl = st.nl
+    out = np.zeros((nl.n_owned, 2))
+    w_dx, unused = w_dwdr(st.kernel.kid, dx, st.h)
+    _ops_rows(st.kernel.kid, st.h, nl.indptr, nl.indices, st.pos, st.vol,
+              np.ascontiguousarray(surface, dtype=np.bool_),
+              np.ascontiguousarray(splash, dtype=np.bool_),
+              np.ascontiguousarray(movable, dtype=np.bool_), np.ascontiguousarray(normal),
+              np.ascontiguousarray(speed_hat, dtype=float), float(A) * st.h * dt, float(R), int(n),
+              w_dx, st.kernel.support_radius(st.h) - 0.5 * dx, max_shift * dx, out)
+    return out
+
+
+@njit(cache=True)
+def _ops_rows(kid, h, indptr, indices, pos, vol, surface, splash, movable, normal, speed, coef,
+              R, npow, w_dx, vicinity, limit, out):
+    for i in range(indptr.shape[0] - 1):
+        if not movable[i] or splash[i]:
+            continue
+        gx = 0.0
+        gz = 0.0
+        near_surface = False
+        corner = False
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j == i:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            rz = pos[j, 1] - pos[i, 1]
+            r = np.sqrt(rx * rx + rz * rz)
+            w, dw = w_dwdr(kid, r, h)
+            if r <= 0.0:
+                continue
+            f = -dw / r * vol[j] * (1.0 + R * (w / w_dx) ** npow)
+            gx += f * rx
+            gz += f * rz
+            if surface[j] and r < vicinity:
+                near_surface = True
+            if surface[i] and surface[j]:
+                if normal[i, 0] * normal[j, 0] + normal[i, 1] * normal[j, 1] < _COS30:
+                    corner = True
+        if surface[i] and corner:
+            continue
+        d = coef * speed[i]
+        sx = -d * gx
+        sz = -d * gz
+        if surface[i] or near_surface:
+            nx = normal[i, 0]
+            nz = normal[i, 1]
+            dot = sx * nx + sz * nz
+            sx -= dot * nx
+            sz -= dot * nz
+        mag = np.sqrt(sx * sx + sz * sz)
+        if mag > limit:
+            sx *= limit / mag
+            sz *= limit / mag
+        out[i, 0] = sx
+        out[i, 1] = sz

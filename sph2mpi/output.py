@@ -1,0 +1,483 @@
+"""Run output: one HDF5 file of particle frames, an XDMF index for ParaView, and a gauges CSV.
+
+A run writes three files side by side in one directory::
+
+    <name>.h5          every frame and the gauge time series (h5py)
+    <name>.xdmf        XDMF 3 temporal collection over the frames, for ParaView / VisIt
+    <name>_gauges.csv  "time,<gauge1>,<gauge2>,..." one line per gauge sample
+
+HDF5 layout::
+
+    /                    attrs: case (YAML text), sph2mpi_version, created (ISO 8601), user attrs
+    /frames/000000       attrs: time, step, n (particles), complete (1 once fully written)
+        position (N, 2)  real x, z           -- any other field with first axis N beside it:
+        velocity (N, 2), pressure (N,), kind (N,) int8, id (N,) int64, volume (N,),
+        free_surface (N,) stored as int8 with attr bool=1 (read back as bool), analysis_position (N, 2)
+    /polyvertex/<N>      int32 0..N-1, the XDMF Polyvertex connectivity, one per distinct N
+    /gauges/time         (n_samples,) resizable; attrs names (gauge order)
+    /gauges/<name>       (n_samples,) resizable; attrs x (gauge position)
+
+Safety against a killed run (SIGKILL at any moment)
+---------------------------------------------------
+* The HDF5 file is closed between writes. Each frame is one session: open in "a" mode, create the
+  frame group with ``complete=0``, write its datasets and the buffered gauge rows, ``flush``, then
+  overwrite ``complete`` with 1 in place and close. HDF5 1.10 writes the superblock last in a
+  flush, so a kill leaves the previous consistent state or the new one; readers skip frames
+  without ``complete == 1``. The file keeps the default (earliest) format on purpose: with
+  ``libver="latest"`` (superblock v3) a killed writer leaves the "file open for write" flag set
+  and h5py refuses to open the file until ``h5clear -s`` is run. The root group is never touched
+  after creation. No fsync: a killed process loses nothing the kernel has; power loss is not covered.
+* The XDMF is regenerated after each frame's HDF5 session has closed, written to
+  ``<name>.xdmf.tmp`` and moved over ``<name>.xdmf`` with ``os.replace`` (atomic), so it is always
+  valid XML and references only complete frames.
+* Gauge samples go to the CSV at once (one line, flushed); the HDF5 copy is buffered in memory and
+  written with the next frame and at :meth:`RunWriter.close`. After a kill the CSV is the complete
+  record (all lines but possibly a torn last one); the HDF5 copy stops at the last frame.
+
+XDMF choices
+------------
+XDMF 3 syntax restricted to what both ParaView readers (legacy "XDMF Reader" = Xdmf2 and the
+"Xdmf3 Reader") accept: ``Grid CollectionType="Temporal"`` of ``Uniform`` grids, each with
+``<Time Value>``, ``Polyvertex`` topology with an explicit connectivity DataItem (the Xdmf3 reader
+builds no default connectivity, so without it there would be points but no cells to render),
+``GeometryType="XY"`` from ``position`` (both readers pad z = 0), and one node-centred Attribute
+per other field: (N,) Scalar, (N, 2) and (N, 3) Vector, (N, 9) Tensor, other (N, k) Matrix; fields
+of higher rank stay in HDF5 only. Vectors keep their 2 components in HDF5 (no 3-component copy):
+the Xdmf2 reader turns a 2-component Vector into a 3-vector with z = 0; the Xdmf3 reader loads it
+as a 2-component array (colouring by magnitude/X/Y works; for glyph orientation build a 3-vector
+with the Calculator). Heavy data is referenced relative to the XDMF (``<name>.h5:/frames/...``).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import re
+import warnings
+from datetime import datetime, timezone
+from xml.sax.saxutils import escape, quoteattr
+
+import h5py
+import numpy as np
+
+import sph2mpi
+
+__all__ = ["RunWriter", "read_frames", "read_gauges"]
+
+_FIELD_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_GAUGE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+\-]*$")
+_RESERVED_FIELDS = {"time", "step"}
+_RESERVED_ATTRS = {"case", "sph2mpi_version", "created"}
+_GAUGE_CHUNK = 4096
+_GAUGE_BUFFER_MAX = 100_000          # rows kept in memory before an extra HDF5 session
+
+# numpy dtype -> (XDMF NumberType, Precision), understood by Xdmf2 and Xdmf3
+_XDMF_NUMBER = {
+    "int8": ("Char", 1), "uint8": ("UChar", 1),
+    "int16": ("Int", 2), "int32": ("Int", 4), "int64": ("Int", 8),
+    "uint16": ("UInt", 2), "uint32": ("UInt", 4), "uint64": ("UInt", 8),
+    "float32": ("Float", 4), "float64": ("Float", 8),
+}
+
+
+class RunWriter:
+    """One HDF5 file per run (h5py) + an XDMF file beside it + a gauges CSV.
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        Output directory, created if needed.
+    name : str
+        Run name; files are ``<name>.h5``, ``<name>.xdmf`` and ``<name>_gauges.csv``. Existing
+        files of that name are replaced (a new run starts fresh).
+    case_text : str
+        The case file (YAML) text, stored verbatim as root attribute ``case``.
+    attrs : dict, optional
+        Extra root attributes: str, int, float, bool or numeric/str numpy arrays.
+    gauges : sequence of (str, float) pairs, optional
+        Gauge names and positions x. Names match ``[A-Za-z0-9_][A-Za-z0-9_.+-]*``, are unique
+        and not ``time``.
+    compression : {None, "gzip", "lzf"}, optional
+        Compression of frame datasets (default None: fastest). "gzip" uses ``compression_opts``
+        as level (default 1); either way the byte-shuffle filter is added.
+    compression_opts : int, optional
+        gzip level.
+
+    Notes
+    -----
+    Use as a context manager or call :meth:`close`. Not thread-safe; one writer per file.
+    """
+
+    def __init__(self, directory, name, case_text, attrs=None, gauges=(),
+                 compression=None, compression_opts=None):
+        name = str(name)
+        if not name or os.sep in name or (os.altsep and os.altsep in name) or name in (".", ".."):
+            raise ValueError(f"run name must be a plain file name, got {name!r}")
+        if not isinstance(case_text, str):
+            raise ValueError(f"case_text must be str, got {type(case_text).__name__}")
+        if compression not in (None, "gzip", "lzf"):
+            raise ValueError(f"compression must be None, 'gzip' or 'lzf', got {compression!r}")
+        self.directory = os.fspath(directory)
+        self.name = name
+        self.h5_path = os.path.join(self.directory, name + ".h5")
+        self.xdmf_path = os.path.join(self.directory, name + ".xdmf")
+        self.csv_path = os.path.join(self.directory, name + "_gauges.csv")
+        self._h5_ref = name + ".h5"        # relative to the XDMF
+        self._dset_kw = {}
+        if compression is not None:
+            self._dset_kw = {"compression": compression, "shuffle": True}
+            if compression == "gzip":
+                self._dset_kw["compression_opts"] = 1 if compression_opts is None else int(compression_opts)
+
+        self.gauge_names, gauge_x = _check_gauges(gauges)
+        root_attrs = _check_attrs(attrs)
+
+        self.n_frames = 0
+        self._grids = []                   # XDMF <Grid> text of each complete frame
+        self._vertex_sets = set()          # N values with /polyvertex/<N>
+        self._gauge_buffer = []            # rows (time, v1, v2, ...) not yet in HDF5
+        self._gauge_rows = 0               # rows already in HDF5
+        self._closed = False
+        self._csv = None
+
+        os.makedirs(self.directory, exist_ok=True)
+        # Empty the XDMF first: at no moment may it reference frames the new HDF5 lacks.
+        self._write_xdmf()
+        tmp = self.h5_path + ".tmp"
+        with h5py.File(tmp, "w") as f:
+            f.attrs["case"] = case_text
+            f.attrs["sph2mpi_version"] = sph2mpi.__version__
+            f.attrs["created"] = datetime.now(timezone.utc).astimezone().isoformat(timespec="seconds")
+            for key, value in root_attrs.items():
+                f.attrs[key] = value
+            f.create_group("frames")
+            f.create_group("polyvertex")
+            g = f.create_group("gauges")
+            g.attrs["names"] = np.array(self.gauge_names, dtype=h5py.string_dtype())
+            for gname, x in zip(["time"] + self.gauge_names, [None] + gauge_x):
+                d = g.create_dataset(gname, shape=(0,), maxshape=(None,), dtype="f8",
+                                     chunks=(_GAUGE_CHUNK,))
+                if x is not None:
+                    d.attrs["x"] = x
+        os.replace(tmp, self.h5_path)
+        self._csv = open(self.csv_path, "w", newline="", encoding="utf-8")
+        self._csv.write(",".join(["time"] + self.gauge_names) + "\n")
+        self._csv.flush()
+
+    # ------------------------------------------------------------------ public API
+
+    def write_frame(self, time, step, fields):
+        """Write one frame of particle fields and update the XDMF.
+
+        Parameters
+        ----------
+        time : float
+            Simulation time of the frame.
+        step : int
+            Time-step number.
+        fields : dict of str -> numpy.ndarray
+            Arrays with first axis N (the same for all), real numbers, integers or bools.
+            Must contain ``position`` of shape (N, 2) (real x, z). Bool arrays are stored as int8.
+
+        Returns
+        -------
+        int
+            The frame index (0, 1, ...); the group is ``/frames/<index:06d>``.
+
+        Raises
+        ------
+        ValueError
+            Missing or malformed ``position``, a field with a different N, a bad name or dtype.
+        """
+        self._check_open()
+        arrays, n = _check_fields(fields)
+        index = self.n_frames
+        gname = f"{index:06d}"
+        with h5py.File(self.h5_path, "a") as f:
+            frames = f["frames"]
+            if gname in frames:            # left over by an earlier failed attempt
+                del frames[gname]
+            g = frames.create_group(gname)
+            g.attrs["complete"] = np.int8(0)
+            g.attrs["time"] = float(time)
+            g.attrs["step"] = np.int64(step)
+            g.attrs["n"] = np.int64(n)
+            for fname, (arr, was_bool) in arrays.items():
+                kw = self._dset_kw if arr.size else {}
+                d = g.create_dataset(fname, data=arr, **kw)
+                if was_bool:
+                    d.attrs["bool"] = np.int8(1)
+            vname = str(n)
+            if vname not in f["polyvertex"]:
+                f["polyvertex"].create_dataset(vname, data=np.arange(n, dtype=np.int32))
+            self._flush_gauges_into(f)
+            f.flush()                      # everything but the flag is on disk
+            g.attrs.modify("complete", np.int8(1))
+        self._gauges_flushed()
+        self._vertex_sets.add(n)
+        self.n_frames += 1
+        self._grids.append(self._grid_xml(index, float(time), n, arrays))
+        self._write_xdmf()
+        return index
+
+    def write_gauges(self, time, values):
+        """Record one gauge sample.
+
+        Parameters
+        ----------
+        time : float
+            Simulation time.
+        values : sequence of float
+            One value per gauge, in the order given at construction; nan is allowed.
+
+        Notes
+        -----
+        The CSV line is written and flushed immediately; the HDF5 row is buffered and written with
+        the next frame (or at :meth:`close`).
+        """
+        self._check_open()
+        vals = [float(v) for v in values]
+        if len(vals) != len(self.gauge_names):
+            raise ValueError(f"write_gauges: expected {len(self.gauge_names)} values "
+                             f"({', '.join(self.gauge_names)}), got {len(vals)}")
+        row = (float(time), *vals)
+        self._csv.write(",".join(repr(v) for v in row) + "\n")
+        self._csv.flush()
+        self._gauge_buffer.append(row)
+        if len(self._gauge_buffer) >= _GAUGE_BUFFER_MAX:
+            self._flush_gauges()
+
+    def close(self):
+        """Write buffered gauge rows to HDF5 and close the CSV. Idempotent."""
+        if self._closed:
+            return
+        try:
+            if self._gauge_buffer:
+                self._flush_gauges()
+        finally:
+            self._closed = True
+            if self._csv is not None:
+                self._csv.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self.close()
+        return False
+
+    # ------------------------------------------------------------------ internals
+
+    def _check_open(self):
+        if self._closed:
+            raise ValueError(f"RunWriter {self.name!r} is closed")
+
+    def _flush_gauges(self):
+        with h5py.File(self.h5_path, "a") as f:
+            self._flush_gauges_into(f)
+        self._gauges_flushed()
+
+    def _flush_gauges_into(self, f):
+        if not self._gauge_buffer:
+            return
+        rows = np.asarray(self._gauge_buffer, dtype=np.float64).reshape(len(self._gauge_buffer), -1)
+        start, stop = self._gauge_rows, self._gauge_rows + rows.shape[0]
+        g = f["gauges"]
+        for j, gname in enumerate(["time"] + self.gauge_names):
+            d = g[gname]
+            d.resize((stop,))              # absolute size: a retried flush does not duplicate
+            d[start:stop] = rows[:, j]
+
+    def _gauges_flushed(self):
+        self._gauge_rows += len(self._gauge_buffer)
+        self._gauge_buffer = []
+
+    def _data_item(self, shape, dtype, path):
+        ntype, prec = _XDMF_NUMBER[np.dtype(dtype).name]
+        dims = " ".join(str(s) for s in shape)
+        return (f'<DataItem Dimensions="{dims}" NumberType="{ntype}" Precision="{prec}" '
+                f'Format="HDF">{escape(self._h5_ref)}:{path}</DataItem>')
+
+    def _grid_xml(self, index, time, n, arrays):
+        fr = f"/frames/{index:06d}"
+        lines = [
+            f'    <Grid Name="frame_{index:06d}" GridType="Uniform">',
+            f'      <Time Value="{time!r}"/>',
+            f'      <Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1">',
+            f'        {self._data_item((n,), np.int32, f"/polyvertex/{n}")}',
+            '      </Topology>',
+            '      <Geometry GeometryType="XY">',
+            f'        {self._data_item(arrays["position"][0].shape, arrays["position"][0].dtype, fr + "/position")}',
+            '      </Geometry>',
+        ]
+        for fname, (arr, _) in arrays.items():
+            if fname == "position" or arr.ndim > 2:
+                continue
+            kind = _attribute_type(arr)
+            lines += [
+                f'      <Attribute Name={quoteattr(fname)} AttributeType="{kind}" Center="Node">',
+                f'        {self._data_item(arr.shape, arr.dtype, f"{fr}/{fname}")}',
+                '      </Attribute>',
+            ]
+        lines.append('    </Grid>')
+        return "\n".join(lines) + "\n"
+
+    def _write_xdmf(self):
+        text = ('<?xml version="1.0" encoding="utf-8"?>\n'
+                '<Xdmf Version="3.0">\n'
+                '  <Domain>\n'
+                f'   <Grid Name={quoteattr(self.name)} GridType="Collection" CollectionType="Temporal">\n'
+                + "".join(self._grids)
+                + '   </Grid>\n'
+                '  </Domain>\n'
+                '</Xdmf>\n')
+        tmp = self.xdmf_path + ".tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, self.xdmf_path)
+
+
+def read_frames(path):
+    """Read every complete frame of a run file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``<name>.h5`` file.
+
+    Returns
+    -------
+    list of dict
+        In frame order, each ``{"time": float, "step": int, <field>: ndarray, ...}``; fields
+        stored from bool arrays come back as bool. Frames without ``complete == 1`` (being written
+        when the run was killed) are skipped.
+    """
+    out = []
+    with h5py.File(path, "r") as f:
+        frames = f["frames"]
+        names = sorted((k for k in frames.keys() if k.isdigit()), key=int)
+        for k in names:
+            try:
+                g = frames[k]
+                if int(g.attrs.get("complete", 0)) != 1:
+                    continue
+                frame = {"time": float(g.attrs["time"]), "step": int(g.attrs["step"])}
+                for fname, d in g.items():
+                    arr = d[()]
+                    if int(d.attrs.get("bool", 0)) == 1:
+                        arr = arr.astype(bool)
+                    frame[fname] = arr
+            except (KeyError, OSError, RuntimeError, ValueError) as exc:   # pragma: no cover
+                warnings.warn(f"{os.fspath(path)}: skipping unreadable frame {k}: {exc}")
+                continue
+            out.append(frame)
+    return out
+
+
+def read_gauges(path):
+    """Read the gauge time series of a run.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``<name>.h5`` file (samples up to the last frame or close), or the
+        ``<name>_gauges.csv`` file (every sample; a torn last line is ignored).
+
+    Returns
+    -------
+    dict of str -> numpy.ndarray
+        ``{"time": t, <gauge>: values, ...}`` in gauge order, float64.
+    """
+    p = os.fspath(path)
+    if p.endswith(".csv"):
+        return _read_gauges_csv(p)
+    with h5py.File(p, "r") as f:
+        g = f["gauges"]
+        names = [n.decode() if isinstance(n, bytes) else str(n) for n in g.attrs["names"]]
+        return {k: np.asarray(g[k][()], dtype=np.float64) for k in ["time"] + names}
+
+
+# ---------------------------------------------------------------------- validation helpers
+
+def _read_gauges_csv(path):
+    with open(path, newline="", encoding="utf-8") as fh:
+        text = fh.read()
+    lines = text.split("\n")
+    if not text.endswith("\n"):
+        lines = lines[:-1]                 # torn last line of a killed run
+    rows = list(csv.reader(ln for ln in lines if ln))
+    header, body = rows[0], rows[1:]
+    data = np.array([[float(v) for v in r] for r in body if len(r) == len(header)],
+                    dtype=np.float64).reshape(-1, len(header))
+    return {h: data[:, j].copy() for j, h in enumerate(header)}
+
+
+def _check_gauges(gauges):
+    names, xs = [], []
+    for item in gauges:
+        try:
+            gname, x = item
+        except (TypeError, ValueError):
+            raise ValueError(f"gauges must be (name, x) pairs, got {item!r}") from None
+        gname = str(gname)
+        if not _GAUGE_NAME.match(gname) or gname == "time":
+            raise ValueError(f"bad gauge name {gname!r}: use [A-Za-z0-9_][A-Za-z0-9_.+-]*, not 'time'")
+        if gname in names:
+            raise ValueError(f"duplicate gauge name {gname!r}")
+        names.append(gname)
+        xs.append(np.asarray(x, dtype=np.float64))
+    return names, xs
+
+
+def _check_attrs(attrs):
+    out = {}
+    for key, value in (attrs or {}).items():
+        if not isinstance(key, str) or not key or "/" in key:
+            raise ValueError(f"attribute names must be non-empty str without '/', got {key!r}")
+        if key in _RESERVED_ATTRS:
+            raise ValueError(f"attribute {key!r} is reserved (written by RunWriter)")
+        if isinstance(value, (str, bool, int, float, np.generic)):
+            out[key] = value
+            continue
+        arr = np.asarray(value) if isinstance(value, (list, tuple, np.ndarray)) else None
+        if arr is None or arr.dtype.kind not in "biuf" + "U":
+            raise ValueError(f"attribute {key!r}: unsupported value of type {type(value).__name__}")
+        out[key] = arr.astype(h5py.string_dtype()) if arr.dtype.kind == "U" else arr
+    return out
+
+
+def _check_fields(fields):
+    if not isinstance(fields, dict):
+        raise ValueError(f"fields must be a dict of name -> array, got {type(fields).__name__}")
+    if "position" not in fields:
+        raise ValueError(f"fields must contain 'position' (N, 2); got {sorted(fields)}")
+    pos = np.asarray(fields["position"])
+    if pos.ndim != 2 or pos.shape[1] != 2 or pos.dtype.name not in ("float32", "float64"):
+        raise ValueError(f"field 'position' must be a float32/float64 (N, 2) array, got shape {pos.shape} "
+                         f"dtype {pos.dtype}")
+    n = pos.shape[0]
+    arrays = {"position": (pos, False)}
+    for fname, value in fields.items():
+        if fname == "position":
+            continue
+        if not isinstance(fname, str) or not _FIELD_NAME.match(fname) or fname in _RESERVED_FIELDS:
+            raise ValueError(f"bad field name {fname!r}: use [A-Za-z_][A-Za-z0-9_]*, not time/step")
+        arr = np.asarray(value)
+        if arr.ndim < 1 or arr.shape[0] != n:
+            raise ValueError(f"field {fname!r} has first axis {arr.shape[:1] or '()'} but "
+                             f"'position' has N = {n}")
+        if arr.dtype.kind == "b":
+            arrays[fname] = (arr.astype(np.int8), True)
+        elif arr.dtype.name in _XDMF_NUMBER:
+            arrays[fname] = (arr, False)
+        else:
+            raise ValueError(f"field {fname!r} has unsupported dtype {arr.dtype} "
+                             f"(use bool, integers, float32 or float64)")
+    return arrays, n
+
+
+def _attribute_type(arr):
+    if arr.ndim == 1:
+        return "Scalar"
+    k = arr.shape[1]
+    return {2: "Vector", 3: "Vector", 9: "Tensor"}.get(k, "Matrix")

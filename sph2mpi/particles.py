@@ -1,0 +1,55 @@
+"""One rank's particles as a struct of arrays (ARCHITECTURE.md "Data").
+
+The first ``n_owned`` rows are owned, the rest ghosts. Positions and velocities are real-space;
+analysis positions are derived from them by the transform when needed (never stored twice).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FLUID = 0
+WALL = 1          # wall/dummy particles (fixed, METHOD.md §6.1)
+KIND_NAMES = {FLUID: "fluid", WALL: "wall"}
+
+
+@dataclass(eq=False)
+class Particles:
+    """Struct of arrays: real position ``x (N, 2)``, velocity ``v (N, 2)``, pressure ``p``, ``kind``,
+    global id ``gid``, analysis-space volume ``vol`` (``V_hat``), and the owned-row count."""
+
+    x: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+    kind: np.ndarray
+    gid: np.ndarray
+    vol: np.ndarray
+    n_owned: int = field(default=-1)
+
+    def __post_init__(self):
+        n = len(self.x)
+        if self.n_owned < 0:
+            self.n_owned = n
+        for name in ("v", "p", "kind", "gid", "vol"):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"Particles.{name} has {len(getattr(self, name))} rows, x has {n}")
+
+    @property
+    def n(self):
+        return len(self.x)
+
+    @property
+    def fluid(self):
+        """Boolean mask of fluid particles (all rows)."""
+        return self.kind == FLUID
+
+    def subset(self, rows):
+        """A copy with only the given rows (all of them owned)."""
+        return Particles(self.x[rows].copy(), self.v[rows].copy(), self.p[rows].copy(),
+                         self.kind[rows].copy(), self.gid[rows].copy(), self.vol[rows].copy())
+
+    @staticmethod
+    def concatenate(parts):
+        """Stack particle sets (all rows owned)."""
+        return Particles(*(np.concatenate([getattr(q, k) for q in parts])
+                           for k in ("x", "v", "p", "kind", "gid", "vol")))

@@ -1,0 +1,167 @@
+"""The pressure Poisson equation on PETSc (METHOD.md §5 step 8, §5.2).
+
+With ``parallel.py``, the only module that talks to PETSc. PETSc is imported lazily, so the
+command line can initialise it first with its own options (``petsc4py.init(argv)`` in
+``__main__``); nothing here runs at import.
+
+* The global matrix is a PETSc AIJ made in one call from the local CSR rows
+  (``Mat.createAIJ(csr=...)``: exact preallocation from the row pointer), columns as global row
+  ids; the right-hand side and solution are PETSc Vecs.
+* One KSP for the whole run, options prefix ``ppe_``: defaults come from the case's ``solver:``
+  block and are written into the options database only where the command line did not set the
+  same option, then ``setFromOptions`` runs once, so ``-ppe_ksp_type bcgs`` or
+  ``-ppe_pc_hypre_boomeramg_strong_threshold 0.5`` on the command line win.
+* The previous pressure is the initial guess; after each solve the converged reason is checked
+  and a diverged or stalled solve raises :class:`PPEError` with step, time, reason and residual.
+* PETSc log events (``-log_view``) for the phases of a step come from :func:`event`.
+"""
+
+from contextlib import contextmanager
+
+import numpy as np
+
+PREFIX = "ppe_"
+_EVENTS = {}
+
+
+def petsc():
+    """The ``petsc4py.PETSc`` module (initialised on first use)."""
+    from petsc4py import PETSc
+    return PETSc
+
+
+class PPEError(RuntimeError):
+    """The pressure solve did not converge (message: step, time, reason, residual)."""
+
+
+@contextmanager
+def event(name):
+    """A PETSc log event around a block: ``with ppe.event("neighbours"): ...`` (-log_view)."""
+    PETSc = petsc()
+    ev = _EVENTS.get(name)
+    if ev is None:
+        ev = _EVENTS[name] = PETSc.Log.Event(f"sph2mpi {name}")
+    ev.begin()
+    try:
+        yield
+    finally:
+        ev.end()
+
+
+def set_default_options(defaults, prefix=PREFIX):
+    """Put ``defaults`` (flat ``{name: value}``) into the PETSc options database under ``prefix``
+    unless already set there (the command line wins). Returns the names actually set."""
+    opts = petsc().Options()
+    done = []
+    for key, value in defaults.items():
+        name = prefix + key
+        if not opts.hasName(name):
+            opts.setValue(name, "" if value is None else str(value))
+            done.append(name)
+    return done
+
+
+def unused_options():
+    """Names of options in PETSc's database that nothing has read (PETSc ``PetscOptionsLeftGet``),
+    e.g. a misspelled ``-ppe_ksp_tpye``; ``None`` if the PETSc library cannot be queried."""
+    import ctypes
+    petsc()
+    try:
+        with open("/proc/self/maps") as f:
+            paths = sorted({line.split()[-1] for line in f if "libpetsc" in line and ".so" in line})
+        lib = ctypes.CDLL(paths[0])
+        get, restore = lib.PetscOptionsLeftGet, lib.PetscOptionsLeftRestore
+    except (OSError, IndexError, AttributeError):
+        return None
+    n = ctypes.c_int()
+    names = ctypes.POINTER(ctypes.c_char_p)()
+    values = ctypes.POINTER(ctypes.c_char_p)()
+    if get(None, ctypes.byref(n), ctypes.byref(names), ctypes.byref(values)) != 0:
+        return None
+    out = [names[i].decode() for i in range(n.value)]
+    restore(None, ctypes.byref(n), ctypes.byref(names), ctypes.byref(values))
+    return out
+
+
+class PressureSolver:
+    """KSP for the PPE, created once and reused every step (METHOD.md §5.2).
+
+    Parameters
+    ----------
+    defaults : flat PETSc options without prefix (the case's ``solver:`` block).
+    comm : an mpi4py communicator or None (PETSc's COMM_WORLD).
+    """
+
+    def __init__(self, defaults, comm=None):
+        PETSc = petsc()
+        set_default_options(defaults)
+        self.comm = PETSc.COMM_WORLD if comm is None else PETSc.Comm(comm)
+        self.ksp = PETSc.KSP().create(comm=self.comm)
+        self.ksp.setOptionsPrefix(PREFIX)
+        self.ksp.setInitialGuessNonzero(True)
+        self.ksp.setFromOptions()
+        self._reasons = {getattr(PETSc.KSP.ConvergedReason, k): k
+                         for k in dir(PETSc.KSP.ConvergedReason) if k.isupper()}
+        self.iterations = 0
+        self.residual = 0.0
+        self.total_iterations = 0
+        self.solves = 0
+
+    @property
+    def ksp_type(self):
+        return self.ksp.getType()
+
+    @property
+    def pc_type(self):
+        return self.ksp.getPC().getType()
+
+    def solve(self, indptr, columns, data, rhs, guess, n_global=None, step=-1, time=float("nan")):
+        """Solve ``A p = rhs`` for this rank's rows.
+
+        Parameters
+        ----------
+        indptr, columns, data : local CSR rows of A (``columns`` are global row ids).
+        rhs, guess : local right-hand side and initial guess (previous pressure).
+        n_global : global number of rows (default: the local count, i.e. one rank).
+        step, time : for the error message.
+
+        Returns the local solution as a numpy array.
+        """
+        PETSc = petsc()
+        n = len(rhs)
+        N = n if n_global is None else int(n_global)
+        with event("assembly"):
+            A = PETSc.Mat().createAIJ(size=((n, N), (n, N)),
+                                      csr=(np.asarray(indptr, dtype=PETSc.IntType),
+                                           np.asarray(columns, dtype=PETSc.IntType),
+                                           np.asarray(data, dtype=PETSc.ScalarType)),
+                                      comm=self.comm)
+            A.assemble()
+            b = A.createVecLeft()
+            x = A.createVecRight()
+            b.setArray(np.asarray(rhs, dtype=PETSc.ScalarType))
+            x.setArray(np.asarray(guess, dtype=PETSc.ScalarType))
+        try:
+            self.ksp.setOperators(A)
+            with event("KSP solve"):
+                self.ksp.solve(b, x)
+            reason = self.ksp.getConvergedReason()
+            self.iterations = self.ksp.getIterationNumber()
+            self.residual = self.ksp.getResidualNorm()
+            self.total_iterations += self.iterations
+            self.solves += 1
+            if reason < 0:
+                raise PPEError(
+                    f"pressure solve failed at step {step}, t = {time:.6g} s: KSP "
+                    f"{self.ksp_type}/{self.pc_type} reason {self._reasons.get(reason, reason)} after "
+                    f"{self.iterations} iterations, residual norm {self.residual:.3e} "
+                    f"(|rhs| = {b.norm():.3e}); try -ppe_ksp_max_it, -ppe_ksp_type bcgs or a "
+                    f"smaller time step")
+            return x.getArray().copy()
+        finally:
+            A.destroy()
+            b.destroy()
+            x.destroy()
+
+    def destroy(self):
+        self.ksp.destroy()

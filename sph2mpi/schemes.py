@@ -1,0 +1,95 @@
+"""The two discretisations of METHOD.md §2.6 (seed Table 1), combined with the transform.
+
+===============  =========================================  ==================  ================
+scheme           Laplacian (viscosity and PPE)              pressure gradient   divergence
+===============  =========================================  ==================  ================
+``proposed``     eq. 10 for d/dz_hat + SPH(2) (11)          first order (10)    first order (10)
+``conventional`` eq. 10 for d/dz_hat + Espanol-Revenga (22) sum form (8)        first order (10)
+===============  =========================================  ==================  ================
+
+The choice changes only which operators are built. All of them are analysis-space matrices
+(:mod:`sph2mpi.operators`) turned into real-space ones with the transform (METHOD.md §3):
+
+* Laplacian row weights ``K_ij = t_i . c_ij + c0_i V_j (L grad w_ij)_z`` with
+  ``t_i = [1, alpha_i^2 + s_i^2, 2 s_i]`` acting on ``[phi_XX, phi_ZZ, phi_XZ]`` (eqs. 19-21;
+  METHOD.md writes the mixed weight ``s`` against ``2 phi_XZ``, the same thing);
+* gradient ``(G_X + s G_Z, alpha G_Z)`` (eq. 18); divergence ``u_X + s u_Z + alpha w_Z`` (§3.3).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import operators as op
+
+SCHEMES = ("proposed", "conventional")
+
+
+@dataclass(frozen=True, eq=False)
+class StepOperators:
+    """Real-space operators of one step (rows = owned particles, columns = owned + ghosts).
+
+    ``lap``: Laplacian matrix K; ``gx, gz``: pressure-gradient matrices (scheme-dependent);
+    ``dx, dz``: first-order real derivative matrices used for the divergence; ``interp``: the
+    0th-order interpolation ``V_j w_ij`` (Shepard weights, XSPH); ``grad1``/``hessian``: the
+    analysis operators (fallback reports); ``s``, ``alpha``: per-row transform factors.
+    """
+
+    lap: sp.csr_matrix
+    gx: sp.csr_matrix
+    gz: sp.csr_matrix
+    dx: sp.csr_matrix
+    dz: sp.csr_matrix
+    interp: sp.csr_matrix
+    grad1: op.Gradient
+    hessian: op.Hessian
+    s: np.ndarray
+    alpha: np.ndarray
+
+    def divergence(self, v):
+        """Real velocity divergence ``du/dx + dw/dz`` (first order, METHOD.md §5 step 7)."""
+        return self.dx @ v[:, 0] + self.dz @ v[:, 1]
+
+    def pressure_gradient(self, p):
+        """``(n_owned, 2)`` real pressure gradient with the scheme's operator (§5 step 9)."""
+        return np.column_stack((self.gx @ p, self.gz @ p))
+
+
+def build(scheme, st, transform, x, z, splash=None):
+    """Build the step's operators for ``scheme`` (METHOD.md §2.6, §3.2-3.3).
+
+    Parameters
+    ----------
+    scheme : ``"proposed"`` or ``"conventional"``.
+    st : analysis-space :class:`~sph2mpi.operators.Stencil`.
+    transform : the vertical transform.
+    x, z : real coordinates of the owned rows (for ``s``, ``c0``, ``alpha``).
+    splash : optional bool mask of owned rows that must not use corrected operators
+        (``L = I``, no SPH(2); METHOD.md §6.2).
+    """
+    if scheme not in SCHEMES:
+        raise ValueError(f"unknown scheme {scheme!r}; known schemes: {', '.join(SCHEMES)}")
+    g1 = op.gradient1(st, force_fallback=splash)
+    if scheme == "proposed":
+        hess = op.sph2(st, g1, force_fallback=splash)
+        press = g1
+    else:
+        hess = op.espanol_revenga(st)
+        press = op.sum_gradient(st)
+    alpha = transform.alpha(x)
+    s = transform.s(x, z)
+    c0 = transform.c0(x, z)
+    row = np.repeat(np.arange(st.nl.n_owned), np.diff(st.nl.indptr))
+    lap = st.csr(hess.xx.data + (alpha * alpha + s * s)[row] * hess.zz.data
+                 + (2.0 * s)[row] * hess.xz.data + c0[row] * g1.z.data)
+    sr, ar = s[row], alpha[row]
+    dx = st.csr(g1.x.data + sr * g1.z.data)
+    dz = st.csr(ar * g1.z.data)
+    if press is g1:
+        gx, gz = dx, dz
+    else:
+        gx = st.csr(press.x.data + sr * press.z.data)
+        gz = st.csr(ar * press.z.data)
+    return StepOperators(lap, gx, gz, dx, dz, op.interpolation(st, include_self=False), g1, hess,
+                         s, alpha)
