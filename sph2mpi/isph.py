@@ -9,6 +9,7 @@ Every per-particle operation is a numpy array expression, a sparse mat-vec or a 
 """
 
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 import scipy.sparse as sp
@@ -98,6 +99,7 @@ class ISPH:
         # beyond this a fluid particle has left the scene (outside the dummy layers)
         self._escape = cfg.wall_layers * cfg.dx
         self.last_surface = None
+        self.timings = {"neighbours": 0.0, "operators": 0.0, "step (rest)": 0.0}
 
     # ------------------------------------------------------------------------------------------
     def analysis(self, P):
@@ -138,10 +140,13 @@ class ISPH:
         fluid = P.kind == FLUID
         wall = ~fluid
         x, z = P.x[:, 0], P.x[:, 1]
+        t_start = perf_counter()
+        solver_before = sum(self.solver.timings.values())
         pos_hat = self.analysis(P)
         with ppe.event("neighbours"):
             nl = build_neighbors(pos_hat, c.support, n_owned=n)
         st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h)
+        t_nl = perf_counter()
         with ppe.event("operators"):
             div_r, number_density = indicators(st)
             splash = fluid[:n] & ((div_r < c.fs_splash) | (nl.counts < c.fs_min_neighbors))
@@ -149,6 +154,7 @@ class ISPH:
             self.last_surface = surface
             ops = schemes.build(c.scheme, st, T, x[:n], z[:n], splash)
             shepard = _shepard(ops.interp, fluid, wall[:n])
+        t_ops = perf_counter()
         row = np.repeat(np.arange(n), np.diff(nl.indptr))
 
         # viscous term with no-slip dummy velocities v_w = 2 v_wall - sum_f w_wf v_f (step 3-4)
@@ -203,6 +209,11 @@ class ISPH:
         self._reflect(P, fluid)
         self._check(P, fluid, t + dt, step_no)
         speed = np.sqrt(np.max(np.sum(P.v[fluid] ** 2, axis=1), initial=0.0))
+        t_end = perf_counter()
+        self.timings["neighbours"] += t_nl - t_start
+        self.timings["operators"] += t_ops - t_nl
+        self.timings["step (rest)"] += (t_end - t_ops) - (sum(self.solver.timings.values())
+                                                          - solver_before)
         return StepInfo(dt, self.solver.iterations, int(surface.sum()), int(splash.sum()),
                         ops.grad1.n_fallback, ops.hessian.n_fallback, float(speed))
 

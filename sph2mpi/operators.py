@@ -133,8 +133,11 @@ class Hessian:
         return np.column_stack((self.xx @ phi, self.zz @ phi, self.xz @ phi))
 
     def laplacian(self):
-        """``xx + zz`` as one matrix."""
-        return self.xx + self.zz
+        """``xx + zz`` as one matrix with the shared sparsity pattern (explicit zeros kept)."""
+        m = sp.csr_matrix((self.xx.data + self.zz.data, self.xx.indices, self.xx.indptr),
+                          shape=self.xx.shape, copy=False)
+        m.has_sorted_indices = True
+        return m
 
     @property
     def n_fallback(self):

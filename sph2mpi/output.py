@@ -144,7 +144,7 @@ class RunWriter:
         # Empty the XDMF first: at no moment may it reference frames the new HDF5 lacks.
         self._write_xdmf()
         tmp = self.h5_path + ".tmp"
-        with h5py.File(tmp, "w") as f:
+        with h5py.File(tmp, "w", fs_strategy="none") as f:
             f.attrs["case"] = case_text
             f.attrs["sph2mpi_version"] = sph2mpi.__version__
             f.attrs["created"] = datetime.now(timezone.utc).astimezone().isoformat(timespec="seconds")
@@ -159,6 +159,8 @@ class RunWriter:
                                      chunks=(_GAUGE_CHUNK,))
                 if x is not None:
                     d.attrs["x"] = x
+            # headers rewritten in place when the gauge datasets grow (commit order, rank 3)
+            self._object_headers = [h5py.h5o.get_info(g[k].id).addr for k in g]
         os.replace(tmp, self.h5_path)
         self._csv = open(self.csv_path, "w", newline="", encoding="utf-8")
         self._csv.write(",".join(["time"] + self.gauge_names) + "\n")
@@ -193,7 +195,7 @@ class RunWriter:
         arrays, n = _check_fields(fields)
         index = self.n_frames
         gname = f"{index:06d}"
-        with h5py.File(self.h5_path, "a") as f:
+        with self._session() as f:
             frames = f["frames"]
             if gname in frames:            # left over by an earlier failed attempt
                 del frames[gname]
@@ -268,12 +270,16 @@ class RunWriter:
 
     # ------------------------------------------------------------------ internals
 
+    def _session(self):
+        """Open the HDF5 file for one crash-consistent write session (see _CommittingFile)."""
+        return _Session(self.h5_path, self._object_headers)
+
     def _check_open(self):
         if self._closed:
             raise ValueError(f"RunWriter {self.name!r} is closed")
 
     def _flush_gauges(self):
-        with h5py.File(self.h5_path, "a") as f:
+        with self._session() as f:
             self._flush_gauges_into(f)
         self._gauges_flushed()
 
@@ -335,6 +341,189 @@ class RunWriter:
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
         os.replace(tmp, self.xdmf_path)
+
+
+class _Session:
+    """``with _Session(path, headers) as f:`` an h5py File whose writes commit in a safe order."""
+
+    def __init__(self, path, object_headers):
+        self._raw = _CommittingFile(path, object_headers)
+        try:
+            self._file = h5py.File(self._raw, "a")
+        except BaseException:
+            self._raw.close()
+            raise
+
+    def __enter__(self):
+        return self._file
+
+    def __exit__(self, exc_type, exc, tb):
+        try:
+            self._file.close()             # HDF5 flushes everything into the file object
+        except BaseException:
+            self._raw.close()              # held writes dropped: the old state stays intact
+            raise
+        self._raw.commit()
+        return False
+
+
+class _CommittingFile:
+    """File object for h5py's ``fileobj`` driver that makes one HDF5 session crash-consistent.
+
+    Bytes past the file's size at open (new objects, frame data) are written through at once:
+    the old metadata does not reference them. Writes into the old part (superblock, B-tree
+    nodes, symbol-table nodes, local heaps, dataset headers being updated in place) are held
+    in memory (reads see them) until :meth:`commit`, which applies them in dependency order, so
+    that a kill between any two of those writes leaves a file that opens and shows either the
+    old or the new frame list:
+
+    0. superblock (new end-of-allocation first, so the new objects are inside the file);
+    1. anything unrecognised (raw gauge chunks, a relocated heap's data block);
+    2. chunk-index B-tree nodes; 3. gauge dataset headers (new extent last);
+    4. local heap (the new link name) with its data block when contiguous;
+    5. group B-tree nodes, parents before children (a split shows an entry twice, never zero);
+    6. symbol-table nodes (the new entry).
+
+    Together with ``fs_strategy="none"`` (freed space is never reused, so no write lands on a
+    block the old state still uses) every prefix of the commit is a valid file. What remains is
+    the write of a relocated heap's data block and its prefix (two pwrites, one after the other)
+    and a kill inside one multi-page pwrite; both are microseconds per session.
+    """
+
+    def __init__(self, path, object_headers=()):
+        self._fd = os.open(path, os.O_RDWR)
+        self._committed = os.fstat(self._fd).st_size
+        self._size = self._committed
+        self._pos = 0
+        self._held = []                    # disjoint [start, bytearray], sorted by start
+        self._oh = set(object_headers)
+
+    def readable(self):
+        return True
+
+    def writable(self):
+        return True
+
+    def seekable(self):
+        return True
+
+    def seek(self, offset, whence=0):
+        self._pos = {0: 0, 1: self._pos, 2: self._size}[whence] + offset
+        return self._pos
+
+    def tell(self):
+        return self._pos
+
+    def read(self, n=-1):
+        buf = bytearray(max(self._size - self._pos, 0) if n is None or n < 0 else n)
+        return bytes(buf[:self.readinto(buf)])
+
+    def readinto(self, b):
+        mv = memoryview(b).cast("B")
+        data = os.pread(self._fd, len(mv), self._pos)
+        got = len(data)
+        mv[:got] = data
+        lo, hi = self._pos, self._pos + got
+        for start, buf in self._held:
+            a, z = max(start, lo), min(start + len(buf), hi)
+            if a < z:
+                mv[a - lo:z - lo] = buf[a - start:z - start]
+        self._pos += got
+        return got
+
+    def write(self, b):
+        mv = memoryview(b).cast("B")
+        n, pos = len(mv), self._pos
+        split = min(max(self._committed - pos, 0), n)
+        if split:
+            self._hold(pos, mv[:split])
+        off = split
+        while off < n:
+            off += os.pwrite(self._fd, mv[off:], pos + off)
+        self._pos = pos + n
+        self._size = max(self._size, self._pos)
+        return n
+
+    def truncate(self, size=None):
+        size = self._pos if size is None else size
+        if size >= self._committed:        # never cut into the committed part
+            os.ftruncate(self._fd, size)
+            self._size = size
+        return size
+
+    def flush(self):
+        pass
+
+    def _hold(self, pos, data):
+        end = pos + len(data)
+        keep, merged_start, merged = [], pos, None
+        for start, buf in self._held:
+            if start + len(buf) <= pos or start >= end:
+                keep.append([start, buf])
+                continue
+            if merged is None:             # overlap: merge, the new bytes win
+                merged_start = min(start, pos)
+                merged = bytearray(max(start + len(buf), end) - merged_start)
+            else:
+                lo = min(merged_start, start)
+                grown = bytearray(max(merged_start + len(merged), start + len(buf)) - lo)
+                grown[merged_start - lo:merged_start - lo + len(merged)] = merged
+                merged_start, merged = lo, grown
+            merged[start - merged_start:start - merged_start + len(buf)] = buf
+        if merged is None:
+            merged = bytearray(data)
+        else:
+            grow = max(merged_start + len(merged), end) - merged_start
+            merged.extend(bytes(grow - len(merged)))
+            merged[pos - merged_start:end - merged_start] = data
+        keep.append([merged_start, merged])
+        keep.sort(key=lambda s: s[0])
+        self._held = keep
+
+    def _ordered(self):
+        held = {start: buf for start, buf in self._held}
+        for start in list(held):           # a heap prefix and its contiguous data block: one write
+            buf = held.get(start)
+            if buf is not None and buf[:4] == b"HEAP" and len(buf) == 32:
+                data_addr = int.from_bytes(buf[24:32], "little")
+                if data_addr == start + 32 and data_addr in held:
+                    held[start] = buf + held.pop(data_addr)
+
+        def rank(item):
+            start, buf = item
+            sig = bytes(buf[:4])
+            if start == 0:
+                return (0, 0)
+            if sig == b"TREE" and len(buf) > 5:
+                return (2, -buf[5]) if buf[4] == 1 else (5, -buf[5])
+            if start in self._oh:
+                return (3, 0)
+            if sig == b"HEAP":
+                return (4, 0)
+            if sig == b"SNOD":
+                return (6, 0)
+            return (1, 0)
+
+        return sorted(held.items(), key=rank)   # stable: write order within a rank
+
+    def commit(self):
+        """Apply the held writes in dependency order and close."""
+        try:
+            for start, buf in self._ordered():
+                _pwrite_all(self._fd, buf, start)
+        finally:
+            self.close()
+
+    def close(self):
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+def _pwrite_all(fd, buf, pos):
+    mv, off = memoryview(buf), 0
+    while off < len(mv):
+        off += os.pwrite(fd, mv[off:], pos + off)
 
 
 def read_frames(path):

@@ -16,6 +16,7 @@ command line can initialise it first with its own options (``petsc4py.init(argv)
 * PETSc log events (``-log_view``) for the phases of a step come from :func:`event`.
 """
 
+import time as _time
 from contextlib import contextmanager
 
 import numpy as np
@@ -90,14 +91,15 @@ class PressureSolver:
     ----------
     defaults : flat PETSc options without prefix (the case's ``solver:`` block).
     comm : an mpi4py communicator or None (PETSc's COMM_WORLD).
+    prefix : options prefix (``ppe_``; tests use their own to stay independent).
     """
 
-    def __init__(self, defaults, comm=None):
+    def __init__(self, defaults, comm=None, prefix=PREFIX):
         PETSc = petsc()
-        set_default_options(defaults)
-        self.comm = PETSc.COMM_WORLD if comm is None else PETSc.Comm(comm)
+        set_default_options(defaults, prefix)
+        self.comm = PETSc.COMM_WORLD if comm is None else comm
         self.ksp = PETSc.KSP().create(comm=self.comm)
-        self.ksp.setOptionsPrefix(PREFIX)
+        self.ksp.setOptionsPrefix(prefix)
         self.ksp.setInitialGuessNonzero(True)
         self.ksp.setFromOptions()
         self._reasons = {getattr(PETSc.KSP.ConvergedReason, k): k
@@ -106,6 +108,7 @@ class PressureSolver:
         self.residual = 0.0
         self.total_iterations = 0
         self.solves = 0
+        self.timings = {"assembly": 0.0, "KSP setup": 0.0, "KSP solve": 0.0}
 
     @property
     def ksp_type(self):
@@ -130,6 +133,7 @@ class PressureSolver:
         PETSc = petsc()
         n = len(rhs)
         N = n if n_global is None else int(n_global)
+        t0 = _time.perf_counter()
         with event("assembly"):
             A = PETSc.Mat().createAIJ(size=((n, N), (n, N)),
                                       csr=(np.asarray(indptr, dtype=PETSc.IntType),
@@ -141,10 +145,18 @@ class PressureSolver:
             x = A.createVecRight()
             b.setArray(np.asarray(rhs, dtype=PETSc.ScalarType))
             x.setArray(np.asarray(guess, dtype=PETSc.ScalarType))
+        t1 = _time.perf_counter()
         try:
             self.ksp.setOperators(A)
+            with event("KSP setup"):
+                self.ksp.setUp()
+            t2 = _time.perf_counter()
             with event("KSP solve"):
                 self.ksp.solve(b, x)
+            t3 = _time.perf_counter()
+            self.timings["assembly"] += t1 - t0
+            self.timings["KSP setup"] += t2 - t1
+            self.timings["KSP solve"] += t3 - t2
             reason = self.ksp.getConvergedReason()
             self.iterations = self.ksp.getIterationNumber()
             self.residual = self.ksp.getResidualNorm()

@@ -4,16 +4,17 @@ The analysis bed is the line ``z_hat = 0`` for every transform; the side walls a
 ``x = x_min`` and ``x = x_max`` (the same in both spaces). Columns sit at
 ``x_c = x_min + (k + 1/2) dx`` (analysis spacing ``dx``), so the domain width must be a multiple of dx.
 
-* Fluid, column-fitted (§6.3, modified): in each column of a region the analysis still-water
-  surface is ``zs = alpha(x_c) level + beta(x_c)``; ``n = round(zs / dx)`` particles sit at the
-  cell centres ``z_hat_k = (k + 1/2) s`` with ``s = zs / n`` and ``V_hat = dx s``: the cells tile
-  ``[0, zs]`` exactly, the bottom cell meets the first dummy cell at the bed, and the top particle
-  is ``s/2`` below the surface (``|s - dx| <= dx / (2n)``). METHOD.md §6.3 puts the bottom and top
-  particles exactly dx/2 from bed and surface instead (spacing ``(zs - dx)/(n - 1)``); that breaks
-  the cell tiling at the bed, so the number density there is off by ~0.2 % (alpha = 2.5) to 0.3 %
-  (cosine bed), which the density-relaxation term (gamma) turns into a spurious flow of ~5e-5 m/s
-  in a still ellipsoidal tank within 0.2 s; with cell centres the tank stays at rest to 1e-11 m/s
-  (measured, our choice). ``n = 0`` columns stay dry.
+* Fluid, column-fitted (§6.3, refined): in each column of a region the analysis still-water
+  surface is ``zs = alpha(x_c) level + beta(x_c)`` and ``n = round(zs / dx)``. The column
+  ``[0, zs]`` is tiled by ``n`` cells with one particle at each centre and ``V_hat = dx * cell``:
+  a bottom cell ``[0, dx]`` and a top cell ``[zs - dx, zs]`` of height dx, and ``n - 2`` equal
+  cells between them. So, as METHOD.md §6.3 asks, the bottom particle is dx/2 above the bed and the
+  top particle dx/2 below the surface in every column (equal Dirichlet depth), and in addition the
+  cells tile the column exactly and the bottom cell meets the first dummy cell at the bed. METHOD's
+  spacing ``(zs - dx)/(n - 1)`` with ``V_hat = dx * spacing`` does not tile: the number density at
+  the bed is then off by ~0.2 % (alpha = 2.5) to 0.3 % (cosine bed), which the density-relaxation
+  term (gamma) turns into a spurious flow of ~5e-5 m/s in a still ellipsoidal tank within 0.2 s
+  (measured). Columns with ``n = 1`` or ``2`` are split into ``n`` equal cells; ``n = 0`` stays dry.
 * Wall/dummy particles (§6.1): ``wall_layers`` rows at ``z_hat = -(m + 1/2) dx`` under the whole
   width including the corners, and ``wall_layers`` columns outside each side wall at
   ``x_wall -+ (k + 1/2) dx`` with rows ``(m + 1/2) dx`` up to the analysis height of the real
@@ -87,9 +88,14 @@ def _fill_region(transform, xc, dx, region):
     total = int(n.sum())
     col = np.repeat(np.arange(len(cols)), n)
     k = np.arange(total) - np.repeat(np.cumsum(n) - n, n)         # index within the column
-    spacing = zs / n
-    zhat = (k + 0.5) * spacing[col]
-    vol = (dx * spacing)[col]
+    mid = np.where(n > 2, (zs - 2.0 * dx) / np.maximum(n - 2, 1), zs / n)   # inner cell height
+    kk, nn, zc, mc = k, n[col], zs[col], mid[col]
+    three = nn > 2
+    zhat = np.where(three, dx + (kk - 0.5) * mc, (kk + 0.5) * mc)
+    zhat = np.where(three & (kk == 0), 0.5 * dx, zhat)
+    zhat = np.where(three & (kk == nn - 1), zc - 0.5 * dx, zhat)
+    cell = np.where(three & ((kk == 0) | (kk == nn - 1)), dx, mc)
+    vol = dx * cell
     vel = np.broadcast_to(np.asarray(region.velocity, dtype=float), (total, 2))
     return cols[col], zhat, vol, vel
 

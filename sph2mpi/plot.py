@@ -1,0 +1,147 @@
+"""Quick-look pictures of a run: ``python -m sph2mpi.plot RUN.h5 [--out PNG] [--frame K] [--gauges]``.
+
+Matplotlib draws through its Agg canvas, chosen inside each function (never at import), so no
+display is needed and the caller's pyplot backend is left alone.
+"""
+
+import os
+import sys
+
+import numpy as np
+import yaml
+
+from .output import read_frames, read_gauges
+
+__all__ = ["plot_pressure", "plot_gauges", "main"]
+
+USAGE = "usage: python -m sph2mpi.plot RUN.h5 [--out PNG] [--frame K] [--gauges]"
+
+
+def _case_name(h5_path):
+    """The case name stored in the run file (root attribute ``case``), else the file stem."""
+    import h5py
+    try:
+        with h5py.File(h5_path, "r") as f:
+            name = yaml.safe_load(str(f.attrs.get("case", ""))).get("name")
+    except (AttributeError, yaml.YAMLError):
+        name = None
+    return str(name) if name else os.path.splitext(os.path.basename(os.fspath(h5_path)))[0]
+
+
+def _figure(size):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=size, dpi=120)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_pressure(h5_path, png_path, frame=-1, title=None):
+    """Scatter plot of one frame's particles, fluid coloured by pressure, walls light grey.
+
+    Parameters
+    ----------
+    h5_path : str or os.PathLike
+        The run file ``<name>.h5``.
+    png_path : str or os.PathLike
+        The PNG to write (its directory must exist).
+    frame : int, optional
+        Frame index, negative counts from the end (default -1: the last frame).
+    title : str, optional
+        Figure title; default ``"<case name>, t = <time> s"``.
+
+    Returns
+    -------
+    str
+        ``png_path``.
+
+    Raises
+    ------
+    IndexError
+        If the run has no frame ``frame``.
+    """
+    frames = read_frames(h5_path)
+    if not -len(frames) <= frame < len(frames):
+        raise IndexError(f"{os.fspath(h5_path)} has {len(frames)} frame(s); frame {frame} does not exist")
+    fr = frames[frame]
+    pos = fr["position"]
+    kind = fr.get("kind", np.zeros(len(pos), np.int8))
+    p = fr.get("pressure", np.zeros(len(pos)))
+    fluid, wall = kind != 1, kind == 1
+    kpa = fluid.any() and np.nanmax(np.abs(p[fluid])) >= 1000.0
+    fig = _figure((8.0, 5.0))
+    ax = fig.add_subplot()
+    ax.scatter(pos[wall, 0], pos[wall, 1], s=2, c="0.8", linewidths=0, label="wall / dummy")
+    sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=6, c=p[fluid] / (1000.0 if kpa else 1.0),
+                    cmap="viridis", linewidths=0)
+    fig.colorbar(sc, ax=ax, label="pressure [kPa]" if kpa else "pressure [Pa]")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title(title if title is not None else f"{_case_name(h5_path)}, t = {fr['time']:.4g} s")
+    fig.savefig(png_path, bbox_inches="tight")
+    return os.fspath(png_path)
+
+
+def plot_gauges(h5_path, png_path):
+    """Water level against time at every gauge of a run.
+
+    Parameters
+    ----------
+    h5_path : str or os.PathLike
+        The run file ``<name>.h5``.
+    png_path : str or os.PathLike
+        The PNG to write.
+
+    Returns
+    -------
+    str or None
+        ``png_path``, or None (and a message on stderr, nothing written) when the run has no
+        gauges or no gauge samples.
+    """
+    g = read_gauges(h5_path)
+    t = g.pop("time")
+    if not g or t.size == 0:
+        why = "no gauges" if not g else "no gauge samples"
+        print(f"sph2mpi.plot: {os.fspath(h5_path)} has {why}; no gauge plot written", file=sys.stderr)
+        return None
+    fig = _figure((8.0, 4.0))
+    ax = fig.add_subplot()
+    for name, level in g.items():
+        ax.plot(t, level, label=name)
+    lo, hi = min(np.nanmin(v) for v in g.values()), max(np.nanmax(v) for v in g.values())
+    if np.isfinite(lo) and hi - lo < 1e-3:        # still water: show a 1 mm band, not 1e-13 noise
+        ax.set_ylim((lo + hi) / 2 - 5e-4, (lo + hi) / 2 + 5e-4)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("water level z [m]")
+    ax.set_title(f"{_case_name(h5_path)}: gauges")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.savefig(png_path, bbox_inches="tight")
+    return os.fspath(png_path)
+
+
+def main(argv=None):
+    """Command line entry; returns the exit code (0 done, 2 bad arguments or unreadable run)."""
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m sph2mpi.plot", usage=USAGE[7:],
+                                 description="Plot the pressure of one frame, or the gauges, of a run.")
+    ap.add_argument("run", help="the run file <name>.h5")
+    ap.add_argument("--out", help="PNG to write (default: pressure.png / gauges.png beside RUN.h5)")
+    ap.add_argument("--frame", type=int, default=-1, help="frame index (default -1: the last)")
+    ap.add_argument("--gauges", action="store_true", help="plot the gauge time series instead")
+    args = ap.parse_args(argv)
+    out = args.out or os.path.join(os.path.dirname(args.run) or ".",
+                                   "gauges.png" if args.gauges else "pressure.png")
+    try:
+        done = plot_gauges(args.run, out) if args.gauges else plot_pressure(args.run, out, args.frame)
+    except (OSError, KeyError, IndexError) as exc:
+        print(f"sph2mpi.plot: error: {exc}", file=sys.stderr)
+        return 2
+    if done:
+        print(f"wrote {done}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,137 @@
+"""The ISPH step end to end on still tanks (METHOD.md §9.1, §10 items 4-5): hydrostatic pressure
+and no spurious motion; the scene layout; DS and OPS kernels against numpy references."""
+
+import numpy as np
+import pytest
+import yaml
+
+from sph2mpi import diagnostics, operators as op
+from sph2mpi.ds import ds_velocity
+from sph2mpi.particles import FLUID, WALL
+from sph2mpi.simulation import load_case
+
+from lattice import jittered_lattice, stencil
+
+
+def tank(tmp_path, **over):
+    with open("cases/hydrostatic_tank.yaml") as f:
+        case = yaml.safe_load(f)
+    case["output"]["directory"] = str(tmp_path)
+    for key, value in over.items():
+        node = case
+        *head, last = key.split(".")
+        for k in head:
+            node = node.setdefault(k, {})
+        node[last] = value
+    return load_case(case)
+
+
+def errors(sim):
+    c = sim.case
+    return diagnostics.hydrostatic_error(sim.particles, sim.transform, c.physics.rho,
+                                         c.physics.gravity, c.fluid[0].level, sim.dx)
+
+
+def test_hydrostatic_tank_stays_hydrostatic_for_one_second(tmp_path):
+    """Identity transform, proposed scheme, t = 1 s: offset-free L2 pressure error <= 1e-3 and
+    max |v| <= 1e-4 m/s (the issue's acceptance; a prototype held 1e-9 m/s)."""
+    sim = tank(tmp_path)
+    summary = sim.run(end=1.0, write=False, quiet=True)
+    assert summary.steps == 2000
+    e, e_off = errors(sim)
+    assert e_off <= 1e-3 and summary.max_speed <= 1e-4, (e, e_off, summary.max_speed)
+    assert e_off < 1e-8 and summary.max_speed < 1e-9          # what it actually achieves
+    assert 0.02 < e < 0.05                                     # the dx/2 Dirichlet offset alone
+    assert abs(diagnostics.fluid_volume(sim.particles, sim.transform) - 0.5 * 0.25) < 1e-12
+
+
+@pytest.mark.parametrize("alpha, gamma, vmax", [(2.5, 0.0, 1e-9), (0.5, 0.0, 1e-9),
+                                                (2.5, 0.01, 3e-5), (0.5, 0.01, 1e-3)])
+def test_ellipsoidal_tank_at_rest(tmp_path, alpha, gamma, vmax):
+    """25 alpha = 62.5 (12.5) analysis rows do not fit the lattice: the column cells are 1.008
+    (1.05) dx high. Without the density-relaxation term the operators are exact and the tank stays
+    at rest; with gamma = 0.01 the kernel-sum mismatch at the bed, where the dx-spaced dummies meet
+    the stretched fluid cells (|1 - n/n0| ~ 4e-4), drives a slow spurious flow (measured at 0.2 s:
+    1e-5 m/s at alpha = 2.5, 4e-4 m/s at alpha = 0.5)."""
+    sim = tank(tmp_path, **{"transform": {"kind": "ellipsoidal", "alpha": alpha},
+                            "stabilisation.gamma": gamma})
+    summary = sim.run(end=0.2, write=False, quiet=True)
+    e, e_off = errors(sim)
+    assert e_off < 1e-3 and summary.max_speed < vmax, (e_off, summary.max_speed)
+
+
+def test_conventional_scheme_is_worse_on_the_same_tank(tmp_path):
+    """Same tank, seed Table 1 conventional operators: the sum-form gradient and E&R are not
+    exact for the hydrostatic field, so the pressure error and the spurious velocity are larger."""
+    prop = tank(tmp_path)
+    prop.run(end=0.1, write=False, quiet=True)
+    conv = tank(tmp_path, scheme="conventional")
+    s = conv.run(end=0.1, write=False, quiet=True)
+    assert errors(conv)[1] > 1e3 * max(errors(prop)[1], 1e-12)
+    assert s.max_speed > 1e-3
+
+
+def test_scene_layout(tmp_path):
+    """Column-fitted fluid, three dummy layers under the bed and outside both walls, volumes."""
+    sim = tank(tmp_path, **{"transform": {"kind": "bottom_fitted",
+                                          "bottom": {"kind": "cosine", "R": 0.05, "Lx": 0.5}},
+                            "domain.z_top": 0.4})
+    P, T = sim.particles, sim.transform
+    f = P.kind == FLUID
+    zh = T.to_analysis(P.x[:, 0], P.x[:, 1])
+    assert f.sum() > 0 and (P.kind == WALL).sum() > 0
+    assert zh[f].min() > 0 and np.all(zh[~f & (np.abs(P.x[:, 0] - 0.25) < 0.2)] < 0)
+    # real fluid area = integral of (level - h) over the tank, exactly by column filling
+    area = diagnostics.fluid_volume(P, T)
+    x = (np.arange(50) + 0.5) * 0.01
+    assert abs(area - np.sum((0.25 - 0.05 * np.cos(2 * np.pi * x / 0.5)) * 0.01)) < 1e-12
+    # every fluid column's top particle is dx/2 below the still level, the bottom one dx/2 above
+    cols = np.round(P.x[f, 0] / 0.01 - 0.5).astype(int)
+    bottom = np.full(50, np.inf)
+    np.minimum.at(bottom, cols, zh[f])
+    np.testing.assert_allclose(bottom, 0.005, rtol=1e-12)
+    top = np.zeros(50)
+    np.maximum.at(top, cols, zh[f])
+    zs = T.to_analysis(x, np.full(50, 0.25))
+    np.testing.assert_allclose(top, zs - 0.005, rtol=1e-12)
+    # side walls: 3 dummy columns each, outside [0, 0.5]
+    w = ~f
+    assert np.sum(w & (P.x[:, 0] < 0)) > 0 and P.x[w, 0].min() == pytest.approx(-0.025)
+    assert P.x[w, 0].max() == pytest.approx(0.525)
+
+
+def test_indicators_match_references():
+    pos, vol = jittered_lattice(16, 10, 0.01, jitter=0.2, seed=4)
+    st = stencil(pos, vol, 0.01)
+    d, nd = op.indicators(st)
+    G = op.gradient0(st)
+    np.testing.assert_allclose(d, G.x @ pos[:, 0] + G.z @ pos[:, 1], rtol=1e-12)
+    np.testing.assert_allclose(nd, op.interpolation(st) @ np.ones(len(pos)), rtol=1e-12)
+    # interior ~2 (position divergence), top row ~1.24 on a lattice (METHOD.md §11)
+    lat, vl = jittered_lattice(16, 10, 0.01, jitter=0.0)
+    d, nd = op.indicators(stencil(lat, vl, 0.01))
+    top = np.isclose(lat[:, 1], 0.095) & (lat[:, 0] > 0.04) & (lat[:, 0] < 0.12)
+    mid = np.isclose(lat[:, 1], 0.045) & (lat[:, 0] > 0.04) & (lat[:, 0] < 0.12)
+    assert np.allclose(d[mid], 2.0, atol=0.02) and np.allclose(d[top], 1.24, atol=0.02)
+
+
+def test_ds_matches_pairwise_reference():
+    pos, vol = jittered_lattice(8, 8, 0.01, jitter=0.45, seed=2)
+    st = stencil(pos, vol, 0.01)
+    mass = np.random.default_rng(1).uniform(0.9, 1.1, len(pos))
+    movable = np.ones(len(pos), dtype=bool)
+    movable[:5] = False
+    d_ds, dt = 0.008, 1e-3
+    got = ds_velocity(st, mass, movable, d_ds, dt)
+    ref = np.zeros_like(got)
+    i, j = st.nl.pairs()
+    rij = pos[j] - pos[i]
+    r = np.linalg.norm(rij, axis=1)
+    close = (r < d_ds) & movable[i]
+    share = np.where(movable[j], mass[j] / (mass[i] + mass[j]), 1.0)
+    np.add.at(ref, i[close], -(share * (d_ds - r) / dt / r)[close, None] * rij[close])
+    assert close.sum() > 5
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15)
+    # momentum of a fluid-fluid pair is conserved (equal and opposite for equal masses)
+    both = close & movable[j] & (mass[i] > 0)
+    assert both.any()

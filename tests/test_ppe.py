@@ -1,0 +1,70 @@
+"""The pressure solve on PETSc (METHOD.md §5.2): a manufactured Poisson problem converges at second
+order with the proposed (SPH(2)) Laplacian; options and failures behave as documented."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from sph2mpi import operators as op
+from sph2mpi.ppe import PPEError, PressureSolver
+
+from lattice import interior, jittered_lattice, stencil
+
+_PREFIX = (f"t{k}_" for k in itertools.count())
+
+
+def solver(**opts):
+    base = {"ksp_type": "gmres", "ksp_rtol": "1e-12", "ksp_max_it": "200", "pc_type": "hypre",
+            "pc_hypre_type": "boomeramg"}
+    base.update(opts)
+    return PressureSolver(base, prefix=next(_PREFIX))
+
+
+def exact(pos):
+    x, z = pos.T
+    p = np.sin(2 * x) * np.cosh(3 * z) + x * x * z
+    return p, 5.0 * np.sin(2 * x) * np.cosh(3 * z) + 2 * z
+
+
+def poisson_error(n, jitter=0.25):
+    """Solve lap p = f on [0,1]^2 with p = exact on particles within one support of the edge."""
+    dx = 1.0 / n
+    pos, vol = jittered_lattice(n, n, dx, jitter=jitter, seed=8)
+    st = stencil(pos, vol, dx)
+    lap = op.sph2(st, op.gradient1(st)).laplacian().tocsr()
+    p_ex, f = exact(pos)
+    inner = interior(pos, 0.0, 1.0, st.kernel.support_radius(st.h))
+    data = lap.data.copy()
+    row = np.repeat(np.arange(len(pos)), np.diff(lap.indptr))
+    data[~inner[row]] = 0.0
+    data[st.nl.diag[~inner]] = 1.0
+    rhs = np.where(inner, f, p_ex)
+    s = solver()
+    p = s.solve(lap.indptr, lap.indices, data, rhs, np.zeros(len(pos)))
+    assert s.iterations < 40
+    err = p - p_ex
+    return np.sqrt(np.mean(err[inner] ** 2) / np.mean(p_ex[inner] ** 2))
+
+
+def test_manufactured_poisson_converges_second_order():
+    errs = np.array([poisson_error(n) for n in (40, 80, 160, 320)])
+    orders = np.log2(errs[:-1] / errs[1:])
+    assert errs[-1] < 2e-6
+    assert np.all(orders >= 1.8), (errs, orders)
+
+
+def test_options_reach_the_ksp_and_failures_are_reported():
+    s = solver(ksp_type="bcgs", pc_type="jacobi")
+    assert s.ksp_type == "bcgs" and s.pc_type == "jacobi"
+    # a singular system (all-zero row) with a non-zero rhs cannot converge: the error names
+    # step, time, reason and residual
+    n = 5
+    indptr = np.arange(n + 1, dtype=np.int32)
+    cols = np.arange(n, dtype=np.int32)
+    data = np.ones(n)
+    data[2] = 0.0
+    s = solver(ksp_type="gmres", pc_type="none", ksp_max_it="5")
+    with pytest.raises(PPEError, match=r"step 7, t = 0\.25 s: KSP gmres/none reason DIVERGED_\w+ "
+                                       r"after \d+ iterations, residual norm"):
+        s.solve(indptr, cols, data, np.ones(n), np.zeros(n), step=7, time=0.25)
