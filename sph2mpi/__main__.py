@@ -11,6 +11,7 @@ Exit codes: 0 done; 2 bad input (one line naming the key, the value and what is 
 written before stays readable).
 """
 
+import math
 import sys
 
 from . import __version__
@@ -48,6 +49,8 @@ def split_argv(argv):
                 ours[key] = float(argv[i + 1]) if key == "end" else int(argv[i + 1])
             except ValueError:
                 raise UsageError(f"{a}: expected a number, got {argv[i + 1]!r}") from None
+            if not (math.isfinite(ours[key]) and ours[key] >= 0):
+                raise UsageError(f"{a}: expected a finite number >= 0, got {argv[i + 1]!r}")
             i += 1
         elif a.startswith("--"):
             raise UsageError(f"unknown option {a} (PETSc options take a single dash)")
@@ -96,24 +99,24 @@ def main(argv=None):
 
     from .case import CaseError
     from .isph import UnstableRun
-    from .ppe import PPEError, unused_options
+    from .ppe import PPEError, SolverOptionsError, unused_options
     from .runtime import tune_malloc
     from .simulation import load_case
     tune_malloc()
+    started = False
     try:
         sim = load_case(case_path)
+        started = True
         summary = sim.run(end=ours["end"], max_steps=ours["steps"], quiet=ours["quiet"])
-    except CaseError as exc:
-        print(f"sph2mpi: error: {exc}", file=sys.stderr)
-        return 2
-    except NotImplementedError as exc:
+    except (CaseError, SolverOptionsError, NotImplementedError) as exc:
+        started = False
         print(f"sph2mpi: error: {exc}", file=sys.stderr)
         return 2
     except (UnstableRun, PPEError) as exc:
         print(f"sph2mpi: run stopped: {exc}", file=sys.stderr)
         return 3
     finally:
-        left = unused_options()
+        left = unused_options() if started else None
         if left:
             print("sph2mpi: warning: PETSc option(s) given but never used (misspelled?): "
                   + " ".join("-" + name for name in left), file=sys.stderr)

@@ -569,7 +569,7 @@ class Time(_Node):
 class Gauge(_Node):
     """Water-level gauge at real ``x`` [m]."""
 
-    name: str = _f(MISSING, _Str(pattern=r"[A-Za-z0-9_.+-]+", what="gauge name"))
+    name: str = _f(MISSING, _Str(pattern=r"[A-Za-z0-9_][A-Za-z0-9_.+-]*", what="gauge name"))
     x: float = _f(MISSING, _Real())
 
 
@@ -588,6 +588,9 @@ class Output(_Node):
     def _check(self, path):
         names = [g.name for g in self.gauges]
         for i, name in enumerate(names):
+            if name == "time":
+                _fail(f"{_join(path, 'gauges')}[{i}].name", "'time' is reserved for the time column",
+                      got=name)
             if name in names[:i]:
                 _fail(f"{_join(path, 'gauges')}[{i}].name", "duplicate gauge name", got=name)
 

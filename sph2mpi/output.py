@@ -378,9 +378,9 @@ class _CommittingFile:
     old or the new frame list:
 
     0. superblock (new end-of-allocation first, so the new objects are inside the file);
-    1. anything unrecognised (raw gauge chunks, a relocated heap's data block);
+    1. anything unrecognised (raw gauge chunks);
     2. chunk-index B-tree nodes; 3. gauge dataset headers (new extent last);
-    4. local heap (the new link name) with its data block when contiguous;
+    4. local heap (the new link name): its data block, then its prefix (one write if contiguous);
     5. group B-tree nodes, parents before children (a split shows an entry twice, never zero);
     6. symbol-table nodes (the new entry).
 
@@ -482,12 +482,15 @@ class _CommittingFile:
 
     def _ordered(self):
         held = {start: buf for start, buf in self._held}
-        for start in list(held):           # a heap prefix and its contiguous data block: one write
+        heap_data = set()
+        for start in list(held):
             buf = held.get(start)
             if buf is not None and buf[:4] == b"HEAP" and len(buf) == 32:
                 data_addr = int.from_bytes(buf[24:32], "little")
                 if data_addr == start + 32 and data_addr in held:
-                    held[start] = buf + held.pop(data_addr)
+                    held[start] = buf + held.pop(data_addr)   # contiguous: one write
+                elif data_addr in held:
+                    heap_data.add(data_addr)                  # separate: just before its prefix
 
         def rank(item):
             start, buf = item
@@ -498,6 +501,8 @@ class _CommittingFile:
                 return (2, -buf[5]) if buf[4] == 1 else (5, -buf[5])
             if start in self._oh:
                 return (3, 0)
+            if start in heap_data:
+                return (4, -1)
             if sig == b"HEAP":
                 return (4, 0)
             if sig == b"SNOD":
@@ -544,7 +549,8 @@ def read_frames(path):
     out = []
     with h5py.File(path, "r") as f:
         frames = f["frames"]
-        names = sorted((k for k in frames.keys() if k.isdigit()), key=int)
+        # set(): a kill inside a B-tree split can leave a name listed twice, never missing
+        names = sorted({k for k in frames.keys() if k.isdigit()}, key=int)
         for k in names:
             try:
                 g = frames[k]

@@ -35,6 +35,13 @@ class PPEError(RuntimeError):
     """The pressure solve did not converge (message: step, time, reason, residual)."""
 
 
+class SolverOptionsError(ValueError):
+    """PETSc refused a solver option (an unknown KSP/PC type, a value that is not a number)."""
+
+
+_SET_BY_DEFAULTS = set()      # option names this module wrote (the command line's stay untouched)
+
+
 @contextmanager
 def event(name):
     """A PETSc log event around a block: ``with ppe.event("neighbours"): ...`` (-log_view)."""
@@ -51,13 +58,19 @@ def event(name):
 
 def set_default_options(defaults, prefix=PREFIX):
     """Put ``defaults`` (flat ``{name: value}``) into the PETSc options database under ``prefix``
-    unless already set there (the command line wins). Returns the names actually set."""
+    unless the command line set the same option (the command line wins). Defaults written by an
+    earlier solver in the same process are replaced, so one run's case does not leak into the
+    next. Returns the names set."""
     opts = petsc().Options()
+    for name in [n for n in _SET_BY_DEFAULTS if n.startswith(prefix)]:
+        opts.delValue(name)
+        _SET_BY_DEFAULTS.discard(name)
     done = []
     for key, value in defaults.items():
         name = prefix + key
         if not opts.hasName(name):
             opts.setValue(name, "" if value is None else str(value))
+            _SET_BY_DEFAULTS.add(name)
             done.append(name)
     return done
 
@@ -101,7 +114,12 @@ class PressureSolver:
         self.ksp = PETSc.KSP().create(comm=self.comm)
         self.ksp.setOptionsPrefix(prefix)
         self.ksp.setInitialGuessNonzero(True)
-        self.ksp.setFromOptions()
+        try:
+            self.ksp.setFromOptions()
+        except PETSc.Error as exc:
+            raise SolverOptionsError(
+                f"solver: PETSc refused the options {_options_text(prefix)}: "
+                f"{_petsc_message(exc, prefix)}") from None
         self._reasons = {getattr(PETSc.KSP.ConvergedReason, k): k
                          for k in dir(PETSc.KSP.ConvergedReason) if k.isupper()}
         self.iterations = 0
@@ -177,3 +195,28 @@ class PressureSolver:
 
     def destroy(self):
         self.ksp.destroy()
+
+
+def _options_text(prefix):
+    opts = petsc().Options().getAll()
+    return " ".join(f"-{k} {v}".rstrip() for k, v in sorted(opts.items()) if k.startswith(prefix))
+
+
+_PETSC_CODES = {55: "out of memory", 56: "no support for this operation", 60: "nonconforming sizes",
+                62: "invalid argument (for example a value that is not a number)",
+                63: "argument out of range", 73: "object in wrong state", 86: "unknown type name"}
+
+
+def _petsc_message(exc, prefix=PREFIX):
+    """Say what PETSc refused: the unknown KSP/PC type if that is it, else the error class."""
+    PETSc = petsc()
+    opts = PETSc.Options().getAll()
+    known = {"ksp_type": PETSc.KSP.Type, "pc_type": PETSc.PC.Type}
+    for key, cls in known.items():
+        value = opts.get(prefix + key)
+        names = {v for k, v in vars(cls).items() if not k.startswith("_") and isinstance(v, str)}
+        if value is not None and value not in names:
+            return (f"-{prefix}{key} {value} is not a PETSc {key.split('_')[0].upper()} type "
+                    f"(known: {', '.join(sorted(names))})")
+    code = getattr(exc, "ierr", None)
+    return f"PETSc error {code}: {_PETSC_CODES.get(code, 'see the PETSc manual')}"

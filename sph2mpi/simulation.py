@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import diagnostics
+from . import diagnostics, ppe
 from .case import Case, CaseError, parse_case
 from .isph import ISPH, StepConfig, UnstableRun
 from .kernels import get_kernel
@@ -142,10 +142,14 @@ class Simulation:
         self._ensure_stepper()
         writer = None
         if write:
-            writer = RunWriter(str(case.output_dir), case.name, case.source,
-                               attrs={"n_particles": self.particles.n, "dx": self.dx,
-                                      "scheme": case.scheme, "transform": case.transform.kind},
-                               gauges=[(g.name, g.x) for g in case.output.gauges])
+            try:
+                writer = RunWriter(str(case.output_dir), case.name, case.source,
+                                   attrs={"n_particles": self.particles.n, "dx": self.dx,
+                                          "scheme": case.scheme, "transform": case.transform.kind},
+                                   gauges=[(g.name, g.x) for g in case.output.gauges])
+            except OSError as exc:
+                raise CaseError(f"output.directory: cannot write the run files into "
+                                f"{str(case.output_dir)!r}: {exc.strerror or exc}") from None
         out_dt = case.output.interval
         g_dt = case.output.gauge_interval
         next_frame = self.t
@@ -158,10 +162,12 @@ class Simulation:
         try:
             while True:
                 if writer is not None and self.t >= next_gauge - 1e-12 and case.output.gauges:
-                    writer.write_gauges(self.t, self.gauge_values())
+                    with ppe.event("output"):
+                        writer.write_gauges(self.t, self.gauge_values())
                     next_gauge = self.t if g_dt is None else next_gauge + g_dt
                 if writer is not None and self.t >= next_frame - 1e-12:
-                    writer.write_frame(self.t, self.step_no, self.fields())
+                    with ppe.event("output"):
+                        writer.write_frame(self.t, self.step_no, self.fields())
                     frames += 1
                     next_frame += out_dt
                 done = self.t >= end - 1e-12 or (max_steps is not None and

@@ -68,3 +68,17 @@ def test_options_reach_the_ksp_and_failures_are_reported():
     with pytest.raises(PPEError, match=r"step 7, t = 0\.25 s: KSP gmres/none reason DIVERGED_\w+ "
                                        r"after \d+ iterations, residual norm"):
         s.solve(indptr, cols, data, np.ones(n), np.zeros(n), step=7, time=0.25)
+
+
+def test_defaults_of_one_run_do_not_leak_into_the_next():
+    """Case defaults are replaced by the next case's (same prefix); command-line options stay."""
+    from petsc4py import PETSc
+    a = PressureSolver({"ksp_type": "bcgs", "pc_type": "jacobi"}, prefix="leak_")
+    assert a.ksp_type == "bcgs"
+    b = PressureSolver({"ksp_type": "gmres"}, prefix="leak_")
+    assert b.ksp_type == "gmres" and b.pc_type != "jacobi"
+    PETSc.Options().setValue("cl_ksp_type", "cg")            # as if given on the command line
+    for _ in range(2):
+        c = PressureSolver({"ksp_type": "gmres"}, prefix="cl_")
+        assert c.ksp_type == "cg"
+    PETSc.Options().delValue("cl_ksp_type")

@@ -1,0 +1,133 @@
+"""Hydrostatic tanks to t = 10 s (seed ch. 5(1)-(2), METHOD.md §9.1-9.2), both schemes.
+
+    ./run bench hydrostatic                      # writes bench/results/hydrostatic.csv and .png
+    ./run bench hydrostatic --end 1 --cases hydrostatic_tank
+
+For each shipped hydrostatic case and each scheme (proposed / conventional, seed Table 1) the case
+runs to ``--end`` exactly as shipped (only the scheme changes). Reported: the relative L2 pressure
+error of seed eq. 27 against ``rho g (eta0 - z)`` and offset-free against
+``rho g (eta0 - dx/(2 alpha) - z)`` (METHOD.md §6.2), the largest fluid speed, steps, wall time.
+A run that goes unstable is reported with the time and message of its failure. Cases are run in
+separate processes, two at a time (``--jobs``).
+"""
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+CASES = ["hydrostatic_tank", "hydrostatic_ellipsoidal", "hydrostatic_cosine_bottom"]
+
+
+def one(case_name, scheme, end, outdir):
+    """Run one case in this process; print a JSON line with the results."""
+    import petsc4py
+    petsc4py.init([sys.argv[0]])
+    import yaml
+    import numpy as np
+    from sph2mpi import diagnostics
+    from sph2mpi.isph import UnstableRun
+    from sph2mpi.ppe import PPEError
+    from sph2mpi.runtime import tune_malloc
+    from sph2mpi.simulation import load_case
+    tune_malloc()
+    with open(os.path.join(ROOT, "cases", case_name + ".yaml")) as f:
+        case = yaml.safe_load(f)
+    case["scheme"] = scheme
+    case["name"] = f"{case_name}_{scheme}"
+    case["output"]["directory"] = outdir
+    case["output"]["interval"] = max(end / 20, 1e-3)
+    sim = load_case(case)
+    t0 = time.perf_counter()
+    failure = ""
+    try:
+        sim.run(end=end, quiet=True)
+    except (UnstableRun, PPEError) as exc:
+        failure = str(exc)
+    wall = time.perf_counter() - t0
+    c = sim.case
+    e, e_off = diagnostics.hydrostatic_error(sim.particles, sim.transform, c.physics.rho,
+                                             c.physics.gravity, c.fluid[0].level, sim.dx)
+    print(json.dumps({"case": case_name, "scheme": scheme, "t": sim.t, "steps": sim.step_no,
+                      "particles": sim.particles.n, "e_L2": e, "e_L2_offset_free": e_off,
+                      "max_speed": diagnostics.max_speed(sim.particles), "wall_s": wall,
+                      "failure": failure, "h5": str(c.output_dir / (c.name + ".h5"))}))
+
+
+def plot(results, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from sph2mpi.output import read_frames
+    fig, axes = plt.subplots(1, len(CASES), figsize=(12, 4), sharey=True)
+    for ax, name in zip(axes, CASES):
+        for r in results:
+            if r["case"] != name:
+                continue
+            fr = read_frames(r["h5"])[-1]
+            f = fr["kind"] == 0
+            z, p = fr["position"][f, 1], fr["pressure"][f]
+            ax.plot(p / 1e3, z, ".", ms=2, label=f"{r['scheme']} (e_L2 off-free {r['e_L2_offset_free']:.1e})")
+        zz = np.linspace(0, 0.25, 2)
+        ax.plot(1000 * 9.81 * (0.25 - zz) / 1e3, zz, "k-", lw=1, label="rho g (eta0 - z)")
+        ax.set_title(f"{name}, t = {results[0]['t']:.3g} s", fontsize=9)
+        ax.set_xlabel("p [kPa]")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("z [m]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--end", type=float, default=10.0)
+    ap.add_argument("--cases", nargs="+", default=CASES)
+    ap.add_argument("--schemes", nargs="+", default=["proposed", "conventional"])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", default=os.path.join(HERE, "results", "hydrostatic.csv"))
+    ap.add_argument("--one", nargs=3, metavar=("CASE", "SCHEME", "OUTDIR"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.one:
+        one(args.one[0], args.one[1], args.end, args.one[2])
+        return 0
+    runs_dir = os.path.join(ROOT, "runs", "bench_hydrostatic")
+    todo = [(c, s) for c in args.cases for s in args.schemes]
+    results, running = [], []
+    while todo or running:
+        while todo and len(running) < args.jobs:
+            c, s = todo.pop(0)
+            cmd = [sys.executable, __file__, "--end", str(args.end), "--one", c, s, runs_dir]
+            running.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True))
+        p = running.pop(0)
+        out, _ = p.communicate()
+        lines = [l for l in out.splitlines() if l.startswith("{")]
+        if p.returncode or not lines:
+            print(f"run failed: {p.args}", file=sys.stderr)
+            continue
+        results.append(json.loads(lines[-1]))
+        r = results[-1]
+        print(f"{r['case']:28s} {r['scheme']:12s} t={r['t']:.3f} e_L2={r['e_L2']:.3e} "
+              f"offset-free={r['e_L2_offset_free']:.3e} max|v|={r['max_speed']:.2e} "
+              f"wall={r['wall_s']:.0f}s {r['failure'][:120]}", flush=True)
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    keys = ["case", "scheme", "t", "steps", "particles", "e_L2", "e_L2_offset_free", "max_speed",
+            "wall_s", "failure"]
+    with open(args.out, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(results)
+    if {r["case"] for r in results} >= set(CASES):
+        plot(results, os.path.splitext(args.out)[0] + ".png")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

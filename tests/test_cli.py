@@ -1,0 +1,386 @@
+"""The command line (``python -m sph2mpi``), the shipped cases run for a few steps, and sph2mpi.plot.
+
+* Bad case files: exit code 2 and exactly one ``sph2mpi: error: <key path>: ...`` line, no traceback
+  (in-process through ``sph2mpi.__main__.main``; one of them also in a real subprocess).
+* Usage errors, ``--print-default-case``, ``--version``.
+* PETSc options on the command line reach the PPE's KSP (``-ppe_ksp_type bcgs``), and a misspelled
+  option is reported (subprocesses: PETSc reads the command line only when it starts).
+* Every ``cases/*.yaml`` runs 5 steps near the hydrostatic state; its output plots to a PNG.
+"""
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import sph2mpi
+from sph2mpi.__main__ import main
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = sorted((ROOT / "cases").glob("*.yaml"))
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _env():
+    """The environment of the project's venv for a child python (``./run`` sets the same)."""
+    env = dict(os.environ)
+    env["VIRTUAL_ENV"] = sys.prefix
+    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
+    for key in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        env.setdefault(key, "1")
+    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
+    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+    return env
+
+
+def _sph2mpi(args, cwd, timeout=300):   # a guard against a hang; a cold numba cache takes ~40 s
+    return subprocess.run([sys.executable, "-m", "sph2mpi", *map(str, args)], cwd=cwd, env=_env(),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture
+def cli(capsys):
+    """``cli(args) -> (rc, stdout, stderr)`` through ``main`` in this process."""
+    from petsc4py import PETSc
+
+    from sph2mpi.ppe import unused_options
+
+    def run(args):
+        # main() reports every option left unused in PETSc's (process-wide) database; drop any an
+        # earlier test in this process left behind, so the only line on stderr is this run's.
+        for name in unused_options() or []:
+            PETSc.Options().delValue(name)
+        capsys.readouterr()
+        rc = main([str(a) for a in args])
+        out, err = capsys.readouterr()
+        return rc, out, err
+    return run
+
+
+# --------------------------------------------------------------------------------------------------
+# bad case files: (id, YAML text, the start of the message after "sph2mpi: error: ", more words).
+# Every valid part stops at t = 0 and writes into {out}, so a check that stops working fails fast.
+
+SAFE = "time: {{end: 0.0}}\noutput: {{directory: '{out}'}}\n"
+BAD = [
+    ("unknown-top-level-key", "colour: blue\n" + SAFE,
+     "colour: unknown key", ["allowed: name, domain, resolution"]),
+    ("unknown-nested-key", "resolution: {{dx: 0.01, spacing: 0.02}}\n" + SAFE,
+     "resolution.spacing: unknown key", ["allowed: dx, kernel, h_ratio, wall_layers"]),
+    ("wrong-type", "resolution: {{dx: fast}}\n" + SAFE,
+     "resolution.dx: must be a number", ["got 'fast'"]),
+    ("wrong-type-bool", "stabilisation: {{ops: {{enabled: sometimes}}}}\n" + SAFE,
+     "stabilisation.ops.enabled: must be true or false", ["got 'sometimes'"]),
+    ("wrong-type-int", "resolution: {{wall_layers: 1.5}}\n" + SAFE,
+     "resolution.wall_layers: must be an integer or null", ["got 1.5"]),
+    ("dx-zero", "resolution: {{dx: 0}}\n" + SAFE,
+     "resolution.dx: must be > 0", ["got 0.0"]),
+    ("dx-negative", "resolution: {{dx: -0.01}}\n" + SAFE,
+     "resolution.dx: must be > 0", ["got -0.01"]),
+    ("alpha-zero", "transform: {{kind: ellipsoidal, alpha: 0}}\n" + SAFE,
+     "transform.alpha: must be > 0", ["got 0.0"]),
+    ("alpha-negative", "transform: {{kind: ellipsoidal, alpha: -2.5}}\n" + SAFE,
+     "transform.alpha: must be > 0", ["got -2.5"]),
+    ("alpha-missing", "transform: {{kind: ellipsoidal}}\n" + SAFE,
+     "transform.alpha: missing required parameter", ["'ellipsoidal'"]),
+    ("unknown-transform", "transform: {{kind: spherical}}\n" + SAFE,
+     "transform.kind: unknown transform kind", ["got 'spherical'", "ellipsoidal", "sigma"]),
+    ("unknown-bottom", "transform: {{kind: bottom_fitted, bottom: {{kind: wavy}}}}\n" + SAFE,
+     "transform.bottom.kind: unknown bottom kind", ["got 'wavy'", "cosine", "tabulated"]),
+    ("cosine-wavelength-zero",
+     "transform: {{kind: bottom_fitted, bottom: {{kind: cosine, R: 0.05, Lx: 0}}}}\n" + SAFE,
+     "transform.bottom.Lx: must be > 0", ["got 0.0"]),
+    ("unknown-kernel", "resolution: {{kernel: gaussian}}\n" + SAFE,
+     "resolution.kernel: unknown kernel", ["got 'gaussian'", "wendland_c2, quintic_spline"]),
+    ("unknown-scheme", "scheme: fancy\n" + SAFE,
+     "scheme: unknown scheme", ["got 'fancy'", "proposed, conventional"]),
+    ("end-negative", "time: {{end: -1}}\noutput: {{directory: '{out}'}}\n",
+     "time.end: must be >= 0", ["got -1.0"]),
+    ("fluid-outside-domain", "fluid: [{{x: [0.0, 0.7], level: 0.2}}]\n" + SAFE,
+     "fluid[0].x: outside the domain", ["got [0.0, 0.7]", "domain.x_max = 0.5"]),
+    ("second-fluid-overlaps",
+     "fluid: [{{x: [0.0, 0.3], level: 0.2}}, {{x: [0.2, 0.5], level: 0.1}}]\n" + SAFE,
+     "fluid[1].x: overlaps fluid[0].x", ["got [0.2, 0.5]"]),
+    ("level-below-bottom",
+     "transform: {{kind: bottom_fitted, bottom: {{kind: flat, z0: 0.1}}}}\n"
+     "fluid: [{{x: [0.0, 0.5], level: 0.05}}]\n" + SAFE,
+     "fluid[0].level: below the bottom", ["got 0.05"]),
+    ("level-above-walls", "fluid: [{{x: [0.0, 0.5], level: 0.6}}]\n" + SAFE,
+     "fluid[0].level: must be below domain.z_top = 0.5", ["got 0.6"]),
+    ("gauge-outside-domain",
+     "time: {{end: 0.0}}\noutput: {{directory: '{out}', gauges: [{{name: g, x: 0.9}}]}}\n",
+     "output.gauges[0].x: gauge outside the domain", ["got 0.9", "0 < x < 0.5"]),
+    ("duplicate-gauge",
+     "time: {{end: 0.0}}\n"
+     "output: {{directory: '{out}', gauges: [{{name: g, x: 0.1}}, {{name: g, x: 0.2}}]}}\n",
+     "output.gauges[1].name: duplicate gauge name", ["got 'g'"]),
+    ("domain-width-not-multiple-of-dx", "resolution: {{dx: 0.03}}\n" + SAFE,
+     "domain/resolution: domain width x_max - x_min = 0.5 must be a multiple of resolution.dx = 0.03",
+     []),
+    ("solver-option-name", "solver: {{KSP_type: cg}}\n" + SAFE,
+     "solver.KSP_type: invalid PETSc option name", ["got 'KSP_type'"]),
+    ("yaml-syntax-error", "resolution: {{dx: 0.01\n",
+     "{path}:2:1: YAML syntax error", ["expected ',' or '}}'"]),
+    ("yaml-duplicate-key", "name: a\nname: b\n",
+     "{path}:2:1: YAML error: duplicate key 'name'", []),
+    ("top-level-not-a-mapping", "- 1\n- 2\n",
+     "{path}: a case file must hold a mapping of keys", ["got 'list'"]),
+    ("gauge-named-time",
+     "time: {{end: 0.0}}\noutput: {{directory: '{out}', gauges: [{{name: time, x: 0.1}}]}}\n",
+     "output.gauges[0].name: 'time' is reserved", ["got 'time'"]),
+    ("unknown-ksp-type", "solver: {{ksp_type: nonsense}}\n" + SAFE,
+     "solver: PETSc refused the options", ["-ppe_ksp_type nonsense is not a PETSc KSP type",
+                                            "bcgs", "gmres"]),
+    ("unknown-pc-type", "solver: {{pc_type: boomer}}\n" + SAFE,
+     "solver: PETSc refused the options", ["-ppe_pc_type boomer is not a PETSc PC type", "hypre"]),
+    ("ksp-rtol-not-a-number", "solver: {{ksp_rtol: abc}}\n" + SAFE,
+     "solver: PETSc refused the options", ["-ppe_ksp_rtol abc", "PETSc error"]),
+]
+
+
+def _check_one_error_line(rc, err, start, words):
+    assert rc == 2
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    assert err.endswith("\n")
+    assert lines[0].startswith("sph2mpi: error: " + start), lines[0]
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+
+
+@pytest.mark.parametrize("text, start, words", [b[1:] for b in BAD], ids=[b[0] for b in BAD])
+def test_bad_case_is_one_error_line(tmp_path, cli, text, start, words):
+    path = tmp_path / "bad.yaml"
+    out = tmp_path / "out"
+    path.write_text(text.format(out=out))
+    rc, stdout, err = cli([path, "--quiet"])
+    _check_one_error_line(rc, err, start.format(path=path), [w.format() for w in words])
+    assert stdout == ""
+    assert not out.exists()                 # refused before anything was written
+
+
+def test_output_directory_that_cannot_be_created(tmp_path, cli):
+    path = tmp_path / "bad.yaml"
+    path.write_text("time: {end: 0.0}\noutput: {directory: /dev/null/run}\n")
+    rc, stdout, err = cli([path, "--quiet"])
+    _check_one_error_line(rc, err, "output.directory: cannot write the run files into '/dev/null/run'",
+                          ["Not a directory"])
+
+
+def test_missing_case_file(tmp_path, cli):
+    path = tmp_path / "nowhere.yaml"
+    rc, stdout, err = cli([path, "--quiet"])
+    _check_one_error_line(rc, err, f"{path}: case file not found", [])
+
+
+def test_bad_case_in_a_real_process(tmp_path):
+    (tmp_path / "bad.yaml").write_text("resolution: {kernel: gaussian}\ntime: {end: 0.0}\n")
+    r = _sph2mpi(["bad.yaml"], cwd=tmp_path)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert r.stderr.splitlines() == [
+        "sph2mpi: error: resolution.kernel: unknown kernel "
+        "(got 'gaussian'; allowed: wendland_c2, quintic_spline)"]
+    assert r.stdout == ""
+    assert not (tmp_path / "runs").exists()
+
+
+# --------------------------------------------------------------------------------------------------
+# usage
+
+def test_no_arguments_prints_usage_and_exits_2(cli):
+    rc, out, err = cli([])
+    assert rc == 2
+    assert out.startswith("usage: python -m sph2mpi CASE.yaml")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--quiet"], "no case file given"),
+    (["--quiet", "-ppe_ksp_type", "bcgs"], "no case file given"),
+    (["a.yaml", "--colour"], "unknown option --colour (PETSc options take a single dash)"),
+    (["a.yaml", "--end", "soon"], "--end: expected a number, got 'soon'"),
+    (["a.yaml", "--end", "nan"], "--end: expected a finite number >= 0, got 'nan'"),
+    (["a.yaml", "--end", "-1"], "--end: expected a finite number >= 0, got '-1'"),
+    (["a.yaml", "--steps"], "--steps needs a value"),
+    (["a.yaml", "b.yaml"], "unexpected argument 'b.yaml' (one case file per run)"),
+])
+def test_usage_errors_exit_2(cli, args, message):
+    rc, out, err = cli(args)
+    assert rc == 2
+    assert out == ""
+    first, *rest = err.splitlines()
+    assert first == f"sph2mpi: error: {message}"
+    assert rest[0].startswith("usage: python -m sph2mpi")
+    assert "Traceback" not in err
+
+
+def test_help_exits_0(cli):
+    rc, out, err = cli(["--help"])
+    assert rc == 0 and err == ""
+    assert "-ppe_ksp_type bcgs" in out and "--steps N" in out
+
+
+def test_print_default_case_is_yaml_named_case(cli):
+    rc, out, err = cli(["--print-default-case"])
+    assert rc == 0 and err == ""
+    data = yaml.safe_load(out)
+    assert data["name"] == "case"
+    assert data["resolution"]["dx"] == 0.01
+    assert data["solver"]["ksp_type"] == "gmres"
+    from sph2mpi.case import parse_case
+    assert parse_case(data).name == "case"
+
+
+def test_version(cli):
+    rc, out, err = cli(["--version"])
+    assert rc == 0 and err == ""
+    assert out == f"sph2mpi {sph2mpi.__version__}\n"
+    assert re.fullmatch(r"sph2mpi \d+\.\d+\.\d+\S*\n", out)
+
+
+# --------------------------------------------------------------------------------------------------
+# PETSc options from the command line (a fresh process each: PETSc reads them at initialisation)
+
+@pytest.fixture
+def tiny_case(tmp_path):
+    """hydrostatic_tank.yaml at dx = 2 cm to t = 2 ms (4 steps), output under tmp_path."""
+    data = yaml.safe_load((ROOT / "cases" / "hydrostatic_tank.yaml").read_text())
+    data["output"]["directory"] = str(tmp_path / "out")
+    data["time"]["end"] = 0.002
+    data["resolution"]["dx"] = 0.02
+    data["domain"]["x_max"] = 0.5
+    from sph2mpi.case import parse_case
+    case = parse_case(data)                 # still valid: 25 columns of 12 particles
+    assert (case.resolution.dx, case.domain.x_max, case.time.end) == (0.02, 0.5, 0.002)
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _ppe_ksp_types(text):
+    """The ``type:`` of every ``KSP Object: (ppe_)`` block of ``-ppe_ksp_view`` output."""
+    lines = text.splitlines()
+    return [next(ln.split("type:", 1)[1].strip() for ln in lines[i + 1:] if "type:" in ln)
+            for i, ln in enumerate(lines) if ln.strip().startswith("KSP Object: (ppe_)")]
+
+
+def test_command_line_changes_the_ksp_type(tiny_case, tmp_path):
+    r = _sph2mpi([tiny_case, "--quiet", "-ppe_ksp_type", "bcgs", "-ppe_ksp_view"], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    text = r.stdout + r.stderr
+    types = _ppe_ksp_types(text)
+    assert len(types) == 4                  # one view per solve, 4 steps
+    assert set(types) == {"bcgs"}
+    assert "type: bcgs" in text
+    assert "type: gmres" not in text
+    assert "never used" not in r.stderr
+    assert (tmp_path / "out" / "hydrostatic_tank.h5").is_file()
+
+
+def test_misspelled_petsc_option_is_reported(tiny_case, tmp_path):
+    r = _sph2mpi([tiny_case, "--quiet", "-ppe_ksp_tpye", "bcgs", "-ppe_ksp_view"], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    warning = [ln for ln in r.stderr.splitlines() if ln.startswith("sph2mpi: warning:")]
+    assert len(warning) == 1
+    assert "never used" in warning[0]
+    assert "-ppe_ksp_tpye" in warning[0].split()
+    assert set(_ppe_ksp_types(r.stdout + r.stderr)) == {"gmres"}   # the case's default stands
+    assert "Traceback" not in r.stderr
+
+
+# --------------------------------------------------------------------------------------------------
+# the shipped cases, 5 steps each (in process), and their plots
+
+@pytest.fixture(scope="module")
+def five_steps(tmp_path_factory):
+    """``(output root, {case file name: (simulation, summary)})`` after 5 steps of every case."""
+    from sph2mpi.simulation import load_case
+    out = tmp_path_factory.mktemp("five_steps")
+    runs = {}
+    for path in CASES:
+        data = yaml.safe_load(path.read_text())
+        data.setdefault("output", {})["directory"] = str(out / "{name}")
+        sim = load_case(data)
+        runs[path.name] = (sim, sim.run(max_steps=5, quiet=True))
+    return out, runs
+
+
+def test_the_cases_are_there():
+    assert {p.name for p in CASES} >= {"hydrostatic_tank.yaml", "hydrostatic_ellipsoidal.yaml",
+                                       "hydrostatic_cosine_bottom.yaml"}
+
+
+@pytest.mark.parametrize("name", [p.name for p in CASES])
+def test_case_runs_five_steps(five_steps, name):
+    from sph2mpi.output import read_frames
+    out, runs = five_steps
+    sim, summary = runs[name]
+    assert summary.steps == 5 and sim.step_no == 5
+    h5 = Path(summary.output)
+    assert h5 == out / sim.case.name / f"{sim.case.name}.h5" and h5.is_file()
+    frames = read_frames(h5)
+    assert len(frames) >= 2 and summary.frames == len(frames)
+    assert frames[0]["step"] == 0 and frames[-1]["step"] == 5
+    assert frames[-1]["time"] == pytest.approx(sim.t) and sim.t > 0
+    last = frames[-1]
+    fluid = last["kind"] == 0
+    assert fluid.sum() > 100 and (~fluid).sum() > 100
+    p = last["pressure"][fluid]
+    assert np.all(np.isfinite(last["pressure"]))
+    speed = np.linalg.norm(last["velocity"], axis=1)
+    assert speed.max() < 0.1 and summary.max_speed < 0.1
+    # near hydrostatic: the deepest particle carries about rho g (eta0 - z), no big suction
+    rho, g = sim.case.physics.rho, sim.case.physics.gravity
+    eta0 = sim.case.fluid[0].level
+    deepest = last["position"][fluid, 1].min()
+    assert p.max() == pytest.approx(rho * g * (eta0 - deepest), rel=0.05)
+    assert p.min() > -0.02 * p.max()
+
+
+def test_plot_pressure_writes_a_png(five_steps, tmp_path):
+    from sph2mpi.plot import plot_gauges, plot_pressure
+    h5 = five_steps[1]["hydrostatic_tank.yaml"][1].output
+    png = tmp_path / "pressure.png"
+    assert plot_pressure(h5, png) == str(png)
+    data = png.read_bytes()
+    assert data[:8] == PNG_SIGNATURE and len(data) > 10_000
+    first = tmp_path / "first.png"
+    plot_pressure(h5, first, frame=0, title="t = 0")
+    assert first.read_bytes()[:8] == PNG_SIGNATURE
+    with pytest.raises(IndexError, match="has 2 frame"):
+        plot_pressure(h5, tmp_path / "none.png", frame=2)
+    gauges = tmp_path / "gauges.png"
+    assert plot_gauges(h5, gauges) == str(gauges)
+    assert gauges.read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_plot_cli_and_a_run_without_gauges(tmp_path, capsys):
+    from sph2mpi.output import RunWriter
+    from sph2mpi.plot import main as plot_main
+    pos = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1], [-0.05, 0.0]])
+    with RunWriter(tmp_path, "nogauge", "name: nogauge\n") as w:
+        w.write_frame(0.25, 3, {"position": pos, "pressure": np.array([10.0, 20.0, 0.0, 0.0]),
+                                "kind": np.array([0, 0, 0, 1], np.int8)})
+    h5 = tmp_path / "nogauge.h5"
+    assert plot_main([str(h5)]) == 0
+    assert capsys.readouterr().out == f"wrote {tmp_path / 'pressure.png'}\n"
+    assert (tmp_path / "pressure.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert plot_main([str(h5), "--gauges", "--out", str(tmp_path / "g.png")]) == 0
+    out, err = capsys.readouterr()
+    assert out == "" and "has no gauges; no gauge plot written" in err
+    assert not (tmp_path / "g.png").exists()
+    assert plot_main([str(h5), "--frame", "1"]) == 2
+    assert "has 1 frame(s); frame 1 does not exist" in capsys.readouterr().err
+
+
+def test_plot_module_does_not_import_matplotlib():
+    r = subprocess.run([sys.executable, "-c", "import sys, sph2mpi.plot; print('matplotlib' in sys.modules)"],
+                       env=_env(), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"
