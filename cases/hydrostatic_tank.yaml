@@ -25,12 +25,12 @@ scheme: proposed           # compare with scheme: conventional (seed Table 1)
 
 stabilisation:
   gamma: 0.01              # METHOD.md §5.1 default; applied only away from the free surface (§5 note B)
-  # OPS, DS and XSPH stay off. A still tank needs none of them: its exact state is a particle lattice
-  # at rest, so there is no disorder to shift, no pair to push apart and no velocity to smooth.
-  # With them off, any motion comes from the pressure solve alone, which is what this case tests.
-  ops: {enabled: false}
-  ds: {enabled: false}
-  xsph: {enabled: false}
+  # OPS + DS + XSPH as in every case of the seed (ch. 5). XSPH smooths the stored velocity
+  # (target: velocity): without it a projection mode just below the free surface grows by 0.24 %
+  # per step from round-off and the still tank blows up near t = 5 s (measured).
+  ops: {enabled: true}
+  ds: {enabled: true}
+  xsph: {enabled: true}
 
 time:
   end: 10.0                # seed: t = 10 s

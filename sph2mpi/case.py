@@ -537,10 +537,11 @@ class DS(_Node):
 
 @dataclass(frozen=True)
 class XSPH(_Node):
-    """XSPH advection velocity (METHOD.md §7.3)."""
+    """XSPH velocity smoothing (METHOD.md §7.3); ``target`` says what it smooths."""
 
     enabled: bool = _f(False, _Bool())
     epsilon: float = _f(0.05, _Real(ge=0, le=0.5))
+    target: str = _f("velocity", _Str(("velocity", "advection"), what="XSPH target"))
 
 
 @dataclass(frozen=True)

@@ -89,9 +89,13 @@ stabilisation:
   ds:                      # dynamic stabilisation, pairwise repulsion (METHOD.md §7.2)
     enabled: false         # true or false
     d_ds: 0.8              # minimum pair distance restored; in (0, 1) (units of dx)
-  xsph:                    # XSPH smoothing of the advection velocity (METHOD.md §7.3)
+  xsph:                    # XSPH velocity smoothing (METHOD.md §7.3)
     enabled: false         # true or false
     epsilon: 0.05          # XSPH coefficient; in [0, 0.5]
+    target: velocity       # velocity: the smoothed velocity is stored (and advects the particles);
+                           # advection: only the particles move with it (METHOD.md's choice), which
+                           # leaves a projection mode below the free surface undamped (grows 0.24 %
+                           # per step in a still tank, blow-up near t = 5 s); velocity | advection
 
 # Time stepping (METHOD.md §5.1): dt = min of the four bounds below.
 time:

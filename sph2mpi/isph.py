@@ -56,6 +56,7 @@ class StepConfig:
     ds_d: float = 0.8
     xsph: bool = False
     xsph_eps: float = 0.05
+    xsph_target: str = "velocity"
     cfl: float = 0.1
     viscous: float = 0.125
     gravity_wave: float = 0.25
@@ -195,13 +196,15 @@ class ISPH:
             vnew[:n, 0] += dvh[:, 0]
             vnew[:n, 1] += (dvh[:, 1] - s_i * dvh[:, 0]) / alpha_i
         v_adv = vnew
-        if c.xsph:                                            # step 12
+        if c.xsph:                                            # step 12 (XSPH)
             mirrored = np.where(wall[:, None], -(shepard @ vnew), vnew)
             W = ops.interp
             wsum = np.asarray(W.sum(axis=1)).ravel()
-            v_adv = vnew + c.xsph_eps * np.column_stack(
-                (W @ mirrored[:, 0] - wsum * vnew[:n, 0], W @ mirrored[:, 1] - wsum * vnew[:n, 1]))
-        P.v[:] = vnew
+            smooth = np.column_stack((W @ mirrored[:, 0] - wsum * vnew[:n, 0],
+                                      W @ mirrored[:, 1] - wsum * vnew[:n, 1]))
+            v_adv = vnew.copy()
+            v_adv[fluid] += c.xsph_eps * smooth[fluid[:n]]
+        P.v[:] = v_adv if c.xsph and c.xsph_target == "velocity" else vnew
         # position update in real space (step 13)
         P.x[fluid] += dt * v_adv[fluid]
         if c.ops:                                             # step 14

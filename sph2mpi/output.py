@@ -19,20 +19,34 @@ HDF5 layout::
 
 Safety against a killed run (SIGKILL at any moment)
 ---------------------------------------------------
-* The HDF5 file is closed between writes. Each frame is one session: open in "a" mode, create the
-  frame group with ``complete=0``, write its datasets and the buffered gauge rows, ``flush``, then
-  overwrite ``complete`` with 1 in place and close. HDF5 1.10 writes the superblock last in a
-  flush, so a kill leaves the previous consistent state or the new one; readers skip frames
-  without ``complete == 1``. The file keeps the default (earliest) format on purpose: with
-  ``libver="latest"`` (superblock v3) a killed writer leaves the "file open for write" flag set
-  and h5py refuses to open the file until ``h5clear -s`` is run. The root group is never touched
-  after creation. No fsync: a killed process loses nothing the kernel has; power loss is not covered.
-* The XDMF is regenerated after each frame's HDF5 session has closed, written to
-  ``<name>.xdmf.tmp`` and moved over ``<name>.xdmf`` with ``os.replace`` (atomic), so it is always
-  valid XML and references only complete frames.
+HDF5 1.10 is not crash-consistent by itself: closing a file writes the changed metadata blocks
+(group B-tree, symbol-table node, local heap, dataset headers, superblock) in place and in no
+particular order, and reuses freed blocks. Measured with the plain "open, write, close" pattern:
+2 of 300 random SIGKILLs during back-to-back frame writes left ``/frames`` unreadable ("bad heap
+free list", "addr overflow"). Hence:
+
+* The file is closed between writes, and each write is one session through
+  :class:`_CommittingFile`: new bytes (the new frame) go past the old end of file at once;
+  writes into the old part are held back and applied after HDF5 has closed, in an order in which
+  every intermediate state is a valid file showing the old or the new frame list (see that class).
+  The file is created with ``fs_strategy="none"`` so that HDF5 never reuses freed space (no write
+  lands on a block the old state still references; the cost is a few leaked heap blocks).
+* A frame group gets ``complete=0`` first, its datasets, a flush, then ``complete=1`` in place;
+  :func:`read_frames` skips groups without ``complete == 1``.
+* Default (earliest) file format on purpose: with ``libver="latest"`` (superblock v3) a killed
+  writer leaves the "file open for write" flag set and h5py refuses to open the file until
+  ``h5clear -s``. The root group is never modified after creation.
+* The XDMF is regenerated after each frame's session, written to ``<name>.xdmf.tmp`` and moved
+  over ``<name>.xdmf`` with ``os.replace``: always valid XML, referencing only complete frames.
 * Gauge samples go to the CSV at once (one line, flushed); the HDF5 copy is buffered in memory and
   written with the next frame and at :meth:`RunWriter.close`. After a kill the CSV is the complete
   record (all lines but possibly a torn last one); the HDF5 copy stops at the last frame.
+
+Residual risk (measured, see tests/test_output.py): when a link is added to a group whose local
+heap has been relocated, the heap's data block and its prefix must both change and no order of the
+two writes is valid; they are written back to back (one gap of about a microsecond per frame). A
+kill inside one multi-page write can also tear it. No fsync: a killed process loses nothing the
+kernel holds; power loss is not covered.
 
 XDMF choices
 ------------
@@ -134,7 +148,6 @@ class RunWriter:
 
         self.n_frames = 0
         self._grids = []                   # XDMF <Grid> text of each complete frame
-        self._vertex_sets = set()          # N values with /polyvertex/<N>
         self._gauge_buffer = []            # rows (time, v1, v2, ...) not yet in HDF5
         self._gauge_rows = 0               # rows already in HDF5
         self._closed = False
@@ -213,10 +226,9 @@ class RunWriter:
             if vname not in f["polyvertex"]:
                 f["polyvertex"].create_dataset(vname, data=np.arange(n, dtype=np.int32))
             self._flush_gauges_into(f)
-            f.flush()                      # everything but the flag is on disk
+            f.flush()                      # the frame is complete but for its flag
             g.attrs.modify("complete", np.int8(1))
         self._gauges_flushed()
-        self._vertex_sets.add(n)
         self.n_frames += 1
         self._grids.append(self._grid_xml(index, float(time), n, arrays))
         self._write_xdmf()
@@ -385,9 +397,9 @@ class _CommittingFile:
     6. symbol-table nodes (the new entry).
 
     Together with ``fs_strategy="none"`` (freed space is never reused, so no write lands on a
-    block the old state still uses) every prefix of the commit is a valid file. What remains is
-    the write of a relocated heap's data block and its prefix (two pwrites, one after the other)
-    and a kill inside one multi-page pwrite; both are microseconds per session.
+    block the old state still uses) every prefix of the commit is a valid file, but one: between
+    the writes of a relocated heap's data block and its prefix (back to back, about a microsecond
+    per session); a kill inside one multi-page pwrite can also tear it.
     """
 
     def __init__(self, path, object_headers=()):
@@ -455,30 +467,17 @@ class _CommittingFile:
         pass
 
     def _hold(self, pos, data):
+        """Keep ``data`` for offset ``pos``; overlapping held writes merge, the newest bytes win."""
         end = pos + len(data)
-        keep, merged_start, merged = [], pos, None
-        for start, buf in self._held:
-            if start + len(buf) <= pos or start >= end:
-                keep.append([start, buf])
-                continue
-            if merged is None:             # overlap: merge, the new bytes win
-                merged_start = min(start, pos)
-                merged = bytearray(max(start + len(buf), end) - merged_start)
-            else:
-                lo = min(merged_start, start)
-                grown = bytearray(max(merged_start + len(merged), start + len(buf)) - lo)
-                grown[merged_start - lo:merged_start - lo + len(merged)] = merged
-                merged_start, merged = lo, grown
-            merged[start - merged_start:start - merged_start + len(buf)] = buf
-        if merged is None:
-            merged = bytearray(data)
-        else:
-            grow = max(merged_start + len(merged), end) - merged_start
-            merged.extend(bytes(grow - len(merged)))
-            merged[pos - merged_start:end - merged_start] = data
-        keep.append([merged_start, merged])
-        keep.sort(key=lambda s: s[0])
-        self._held = keep
+        over = [seg for seg in self._held if seg[0] < end and seg[0] + len(seg[1]) > pos]
+        lo = min([pos] + [s for s, _ in over])
+        hi = max([end] + [s + len(buf) for s, buf in over])
+        merged = bytearray(hi - lo)
+        for s, buf in over:
+            merged[s - lo:s - lo + len(buf)] = buf
+        merged[pos - lo:end - lo] = data
+        keep = [seg for seg in self._held if all(seg is not o for o in over)]
+        self._held = sorted(keep + [[lo, merged]], key=lambda seg: seg[0])
 
     def _ordered(self):
         held = {start: buf for start, buf in self._held}
@@ -589,7 +588,9 @@ def read_gauges(path):
     with h5py.File(p, "r") as f:
         g = f["gauges"]
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in g.attrs["names"]]
-        return {k: np.asarray(g[k][()], dtype=np.float64) for k in ["time"] + names}
+        # a kill between the gauge datasets' header updates leaves some one batch longer
+        m = min(g[k].shape[0] for k in ["time"] + names)
+        return {k: np.asarray(g[k][:m], dtype=np.float64) for k in ["time"] + names}
 
 
 # ---------------------------------------------------------------------- validation helpers

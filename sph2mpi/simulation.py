@@ -73,7 +73,8 @@ class Simulation:
             fs_min_neighbors=fs.min_neighbors, gamma=st.gamma,
             ops=st.ops.enabled, ops_A=st.ops.A, ops_R=st.ops.R, ops_n=st.ops.n,
             ops_max_shift=st.ops.max_shift, ds=st.ds.enabled, ds_d=st.ds.d_ds,
-            xsph=st.xsph.enabled, xsph_eps=st.xsph.epsilon, cfl=tm.cfl, viscous=tm.viscous,
+            xsph=st.xsph.enabled, xsph_eps=st.xsph.epsilon,
+            xsph_target=st.xsph.target, cfl=tm.cfl, viscous=tm.viscous,
             gravity_wave=tm.gravity_wave, dt_max=tm.dt_max, fixed_dt=tm.fixed_dt)
         self.t = 0.0
         self.step_no = 0

@@ -92,8 +92,9 @@ def test_shipped_hydrostatic_parameters():
     assert tank.fluid == (FluidRegion(x=(0.0, 0.5), level=0.25),)
     assert (tank.domain.z_top, tank.resolution.dx, tank.scheme) == (0.35, 0.01, "proposed")
     assert tank.stabilisation.gamma == 0.01
-    assert not (tank.stabilisation.ops.enabled or tank.stabilisation.ds.enabled
-                or tank.stabilisation.xsph.enabled)
+    assert (tank.stabilisation.ops.enabled and tank.stabilisation.ds.enabled
+            and tank.stabilisation.xsph.enabled)                # as in every case of the seed
+    assert tank.stabilisation.xsph.target == "velocity"
     assert (tank.time.end, tank.time.fixed_dt, tank.time.dt_max) == (10.0, True, 5.0e-4)
     assert tank.output.interval == 0.5
     assert tank.output.gauges == (Gauge(name="centre", x=0.25),)

@@ -45,16 +45,21 @@ def test_hydrostatic_tank_stays_hydrostatic_for_one_second(tmp_path):
     assert abs(diagnostics.fluid_volume(sim.particles, sim.transform) - 0.5 * 0.25) < 1e-12
 
 
-@pytest.mark.parametrize("alpha, gamma, vmax", [(2.5, 0.0, 1e-9), (0.5, 0.0, 1e-9),
-                                                (2.5, 0.01, 3e-5), (0.5, 0.01, 1e-3)])
-def test_ellipsoidal_tank_at_rest(tmp_path, alpha, gamma, vmax):
+@pytest.mark.parametrize("alpha, gamma, stabilised, vmax", [
+    (2.5, 0.0, False, 1e-9), (0.5, 0.0, False, 1e-9), (2.5, 0.01, False, 3e-5),
+    (0.5, 0.01, False, 1e-3), (2.5, 0.01, True, 2e-4)])
+def test_ellipsoidal_tank_at_rest(tmp_path, alpha, gamma, stabilised, vmax):
     """25 alpha = 62.5 (12.5) analysis rows do not fit the lattice: the column cells are 1.008
     (1.05) dx high. Without the density-relaxation term the operators are exact and the tank stays
     at rest; with gamma = 0.01 the kernel-sum mismatch at the bed, where the dx-spaced dummies meet
     the stretched fluid cells (|1 - n/n0| ~ 4e-4), drives a slow spurious flow (measured at 0.2 s:
-    1e-5 m/s at alpha = 2.5, 4e-4 m/s at alpha = 0.5)."""
+    1e-5 m/s at alpha = 2.5, 4e-4 m/s at alpha = 0.5; with the shipped OPS + DS + XSPH 7e-5 m/s
+    at alpha = 2.5)."""
     sim = tank(tmp_path, **{"transform": {"kind": "ellipsoidal", "alpha": alpha},
-                            "stabilisation.gamma": gamma})
+                            "stabilisation.gamma": gamma,
+                            "stabilisation.ops.enabled": stabilised,
+                            "stabilisation.ds.enabled": stabilised,
+                            "stabilisation.xsph.enabled": stabilised})
     summary = sim.run(end=0.2, write=False, quiet=True)
     e, e_off = errors(sim)
     assert e_off < 1e-3 and summary.max_speed < vmax, (e_off, summary.max_speed)
