@@ -103,24 +103,35 @@ def main(argv=None):
     from .runtime import tune_malloc
     from .simulation import load_case
     tune_malloc()
+    from .parallel import abort, world_rank, world_size
+    root = world_rank() == 0
     started = False
     try:
         sim = load_case(case_path)
         started = True
         summary = sim.run(end=ours["end"], max_steps=ours["steps"], quiet=ours["quiet"])
-    except (CaseError, SolverOptionsError, NotImplementedError) as exc:
+    except (CaseError, SolverOptionsError) as exc:      # raised alike on every rank
         started = False
-        print(f"sph2mpi: error: {exc}", file=sys.stderr)
+        if root:
+            print(f"sph2mpi: error: {exc}", file=sys.stderr)
         return 2
-    except (UnstableRun, PPEError) as exc:
-        print(f"sph2mpi: run stopped: {exc}", file=sys.stderr)
+    except (UnstableRun, PPEError) as exc:              # decided collectively
+        if root:
+            print(f"sph2mpi: run stopped: {exc}", file=sys.stderr)
         return 3
+    except BaseException:
+        if world_size() > 1:                            # one rank failed alone: stop them all
+            import traceback
+            traceback.print_exc()
+            sys.stderr.flush()
+            abort(1)
+        raise
     finally:
-        left = unused_options() if started else None
+        left = unused_options() if started and root else None
         if left:
             print("sph2mpi: warning: PETSc option(s) given but never used (misspelled?): "
                   + " ".join("-" + name for name in left), file=sys.stderr)
-    if not ours["quiet"]:
+    if not ours["quiet"] and root:
         print(f"wrote {summary.frames} frames to {summary.output} "
               f"({summary.steps} steps, {summary.wall_seconds:.1f} s wall, "
               f"{summary.particle_steps_per_second:.3g} particle-steps/s)")

@@ -575,6 +575,14 @@ class Gauge(_Node):
 
 
 @dataclass(frozen=True)
+class Parallel(_Node):
+    """Slab load balance under MPI (issue 4)."""
+
+    rebalance_every: int = _f(50, _Int(ge=1))
+    max_imbalance: float = _f(0.1, _Real(ge=0))
+
+
+@dataclass(frozen=True)
 class Output(_Node):
     """Frames, gauges and progress lines."""
 
@@ -634,6 +642,7 @@ class Case(_Node):
     stabilisation: Stabilisation = _f(Stabilisation(), _Section(Stabilisation))
     time: Time = _f(Time(), _Section(Time))
     output: Output = _f(Output(), _Section(Output))
+    parallel: Parallel = _f(Parallel(), _Section(Parallel))
     solver: Mapping[str, str] = _f(MappingProxyType(_DEFAULT_SOLVER), _Solver())
     #: the final merged case as YAML text (provenance, written into output files)
     source: str = field(default="", compare=False, repr=False)

@@ -118,6 +118,13 @@ output:                    # frames, gauges, progress lines
   gauge_interval: null     # simulated time between gauge samples [s], > 0; null = every step
   progress_interval: 1.0   # wall-clock time between progress lines [s]; >= 0 (0 = every step)
 
+
+# MPI slabs along x (mpirun -n N): edges move so that every rank owns about the same number of
+# fluid particles.
+parallel:
+  rebalance_every: 50      # steps between load-balance checks; integer >= 1
+  max_imbalance: 0.1       # rebalance when max/mean - 1 of the fluid counts exceeds this; >= 0
+
 # PETSc options of the pressure solve (METHOD.md §5.2), without the leading '-'. Nested maps are joined
 # with '_' (pc: {hypre: {boomeramg: {strong_threshold: 0.5}}} -> pc_hypre_boomeramg_strong_threshold);
 # names use lower-case letters, digits and '_'. Values become strings (true/false -> "true"/"false";

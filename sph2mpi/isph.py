@@ -21,6 +21,7 @@ from .neighbors import build_neighbors
 from .operators import Stencil, indicators, interpolation
 from .ops import ops_shift, surface_normals
 from .particles import FLUID, Particles
+from .ppe import sort_rows
 
 
 class UnstableRun(RuntimeError):
@@ -108,12 +109,15 @@ class ISPH:
         x, z = P.x[:, 0], P.x[:, 1]
         return np.column_stack((x, self.cfg.transform.to_analysis(x, z)))
 
-    def time_step(self, P):
+    def time_step(self, P, reduce_min=None):
         """``dt = min(C dx/max|v_hat|, c_nu dx^2/(nu max(alpha^2+s^2)), c_g sqrt(h/(alpha_max g)),
-        dt_max)`` over fluid particles (METHOD.md §5.1); ``dt_max`` when ``fixed_dt``."""
+        dt_max)`` over fluid particles (METHOD.md §5.1); ``dt_max`` when ``fixed_dt``.
+        ``reduce_min`` makes the value global (the minimum over ranks)."""
         c = self.cfg
         if c.fixed_dt:
             return c.dt_max
+        if reduce_min is not None:
+            return reduce_min(self.time_step(P))
         f = P.kind[:P.n_owned] == FLUID
         x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
         T = c.transform
@@ -133,13 +137,20 @@ class ISPH:
         return dt
 
     # ------------------------------------------------------------------------------------------
-    def step(self, P, dt, t=0.0, step_no=0):
-        """Advance ``P`` (all rows owned: serial) by ``dt`` in place; returns a :class:`StepInfo`."""
+    def step(self, P, dt, t=0.0, step_no=0, halo=None):
+        """Advance the owned rows of ``P`` by ``dt`` in place; returns a :class:`StepInfo`.
+
+        ``P`` holds the owned particles followed by ghosts; ``halo`` (a
+        :class:`~sph2mpi.parallel.Halo`) refreshes ghost values from their owners and gives the
+        global PPE row of every particle. Without it the step is serial (no ghosts).
+        """
         c = self.cfg
         T = c.transform
         n = P.n_owned
+        halo = _SerialHalo(n) if halo is None else halo
         fluid = P.kind == FLUID
         wall = ~fluid
+        fo, wo = fluid[:n], wall[:n]
         x, z = P.x[:, 0], P.x[:, 1]
         t_start = perf_counter()
         solver_before = sum(self.solver.timings.values())
@@ -150,89 +161,100 @@ class ISPH:
         t_nl = perf_counter()
         with ppe.event("operators"):
             div_r, number_density = indicators(st)
-            splash = fluid[:n] & ((div_r < c.fs_splash) | (nl.counts < c.fs_min_neighbors))
-            surface = fluid[:n] & (div_r < c.fs_threshold)
+            splash = fo & ((div_r < c.fs_splash) | (nl.counts < c.fs_min_neighbors))
+            surface = fo & (div_r < c.fs_threshold)
             self.last_surface = surface
             ops = schemes.build(c.scheme, st, T, x[:n], z[:n], splash)
-            shepard = _shepard(ops.interp, fluid, wall[:n])
+            shepard = _shepard(ops.interp, fluid, wo)
         t_ops = perf_counter()
         row = np.repeat(np.arange(n), np.diff(nl.indptr))
+        flags = halo.refresh(_extend(np.column_stack((surface, splash)).astype(np.int8), P.n))
+        surface_all, splash_all = flags[:, 0].astype(bool), flags[:, 1].astype(bool)
 
-        # viscous term with no-slip dummy velocities v_w = 2 v_wall - sum_f w_wf v_f (step 3-4)
+        # viscous term with no-slip dummy velocities v_w = 2 v_wall - sum_f w_wf v_f (steps 3-4)
         v = P.v
-        v_visc = np.where(wall[:, None], -(shepard @ v), v)
+        v_visc = v.copy()
+        v_visc[:n][wo] = -(shepard @ np.where(fluid[:, None], v, 0.0))[wo]
+        halo.refresh(v_visc)
         visc = c.nu * np.column_stack((ops.lap @ v_visc[:, 0], ops.lap @ v_visc[:, 1]))
         # predictor (step 5); dummies copy it, zero gradient (step 6, note A)
         vstar = v.copy()
-        vstar[fluid] = v[fluid] + dt * (visc[fluid[:n]] + self.g_vec)
-        vstar[wall] = (shepard @ np.where(fluid[:, None], vstar, 0.0))[wall[:n]]
+        vstar[:n][fo] = v[:n][fo] + dt * (visc[fo] + self.g_vec)
+        halo.refresh(vstar)
+        vstar[:n][wo] = (shepard @ np.where(fluid[:, None], vstar, 0.0))[wo]
+        halo.refresh(vstar)
         div = ops.divergence(vstar)
 
         # PPE rows (step 8)
-        interior = fluid[:n] & ~surface
+        interior = fo & ~surface
         has_fluid = np.asarray(shepard.sum(axis=1)).ravel() > 0.5
-        wall_rows = wall[:n] & has_fluid
+        wall_rows = wo & has_fluid
         data = np.where(interior[row], ops.lap.data, 0.0)
         data -= np.where(wall_rows[row], shepard.data, 0.0)
         data[nl.diag[~interior]] = 1.0
         rhs = np.zeros(n)
-        near_surface = (st.csr(np.ones(nl.nnz)) @ surface.astype(float)) > 0
+        near_surface = (st.csr(np.ones(nl.nnz)) @ surface_all.astype(float)) > 0
         gamma = np.where(near_surface, 0.0, c.gamma)
         rhs[interior] = (c.rho / dt * div + gamma * c.rho * (1.0 - number_density / self.n0)
                          / dt ** 2)[interior]
         rhs[wall_rows] = (c.rho * c.gravity * (shepard @ z - z[:n]))[wall_rows]
-        p = self.solver.solve(nl.indptr, nl.indices, data, rhs, P.p[:n], step=step_no, time=t)
-        P.p[:n] = p
+        indptr, cols, data = sort_rows(nl.indptr, halo.ppe_rows[nl.indices], data)
+        P.p[:n] = self.solver.solve(indptr, cols, data, rhs, P.p[:n], n_global=halo.n_global,
+                                    step=step_no, time=t)
+        halo.refresh(P.p)
 
         # correction with the scheme's pressure gradient (steps 9-10)
         grad_p = ops.pressure_gradient(P.p)
-        vnew = vstar.copy()
-        vnew[wall] = 0.0
-        vnew[fluid] = vstar[fluid] - dt / c.rho * grad_p[fluid[:n]]
-        alpha_i, s_i = ops.alpha, ops.s
+        vnew = np.zeros_like(vstar)
+        vnew[:n][fo] = vstar[:n][fo] - dt / c.rho * grad_p[fo]
         if c.ds:                                              # step 11
             mass = c.rho * P.vol / T.alpha(x)
             dvh = ds_velocity(st, mass, fluid, c.ds_d * c.dx, dt)
             vnew[:n, 0] += dvh[:, 0]
-            vnew[:n, 1] += (dvh[:, 1] - s_i * dvh[:, 0]) / alpha_i
-        v_adv = vnew
+            vnew[:n, 1] += (dvh[:, 1] - ops.s * dvh[:, 0]) / ops.alpha
+        v_adv = vnew[:n]
         if c.xsph:                                            # step 12 (XSPH)
-            mirrored = np.where(wall[:, None], -(shepard @ vnew), vnew)
+            halo.refresh(vnew)
+            mirrored = vnew.copy()
+            mirrored[:n][wo] = -(shepard @ np.where(fluid[:, None], vnew, 0.0))[wo]
+            halo.refresh(mirrored)
             W = ops.interp
             wsum = np.asarray(W.sum(axis=1)).ravel()
             smooth = np.column_stack((W @ mirrored[:, 0] - wsum * vnew[:n, 0],
                                       W @ mirrored[:, 1] - wsum * vnew[:n, 1]))
-            v_adv = vnew.copy()
-            v_adv[fluid] += c.xsph_eps * smooth[fluid[:n]]
-        P.v[:] = v_adv if c.xsph and c.xsph_target == "velocity" else vnew
+            v_adv = vnew[:n].copy()
+            v_adv[fo] += c.xsph_eps * smooth[fo]
+        P.v[:n] = v_adv if c.xsph and c.xsph_target == "velocity" else vnew[:n]
         # position update in real space (step 13)
-        P.x[fluid] += dt * v_adv[fluid]
+        P.x[:n][fo] += dt * v_adv[fo]
         if c.ops:                                             # step 14
-            self._shift(P, fluid, dt, surface, splash)
-        self._reflect(P, fluid)
-        self._check(P, fluid, t + dt, step_no)
-        speed = np.sqrt(np.max(np.sum(P.v[fluid] ** 2, axis=1), initial=0.0))
+            self._shift(P, fluid, dt, surface_all, splash_all, halo)
+        self._reflect(P, fluid[:n])
+        self._check(P, fo, t + dt, step_no, halo)
+        speed = halo.max(float(np.sqrt(np.max(np.sum(P.v[:n][fo] ** 2, axis=1), initial=0.0))))
         t_end = perf_counter()
         self.timings["neighbours"] += t_nl - t_start
         self.timings["operators"] += t_ops - t_nl
         self.timings["step (rest)"] += (t_end - t_ops) - (sum(self.solver.timings.values())
                                                           - solver_before)
-        return StepInfo(dt, self.solver.iterations, int(surface.sum()), int(splash.sum()),
-                        ops.grad1.n_fallback, ops.hessian.n_fallback, float(speed))
+        return StepInfo(dt, self.solver.iterations, int(halo.sum(int(surface.sum()))),
+                        int(halo.sum(int(splash.sum()))), int(halo.sum(ops.grad1.n_fallback)),
+                        int(halo.sum(ops.hessian.n_fallback)), speed)
 
     # ------------------------------------------------------------------------------------------
-    def _shift(self, P, fluid, dt, surface, splash):
+    def _shift(self, P, fluid, dt, surface, splash, halo):
         """OPS at the new positions (new neighbour search), analysis space (METHOD.md §7.1)."""
         from .operators import gradient1
         c = self.cfg
         T = c.transform
         n = P.n_owned
+        halo.refresh(P.x)                      # the owners moved the ghosts too
         pos_hat = self.analysis(P)
         nl = build_neighbors(pos_hat, c.support, n_owned=n)
         st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h)
         g1 = gradient1(st)
-        conc = interpolation(st, include_self=False) @ np.ones(P.n)
-        normal = surface_normals(g1, conc)
+        conc = halo.refresh(_extend(interpolation(st, include_self=False) @ np.ones(P.n), P.n))
+        normal = halo.refresh(_extend(surface_normals(g1, conc), P.n))
         x, z = P.x[:n, 0], P.x[:n, 1]
         uh, wh = T.velocity_to_analysis(x, z, P.v[:n, 0], P.v[:n, 1])
         shift = ops_shift(st, normal, surface, splash, fluid, np.hypot(uh, wh), dt, c.dx,
@@ -244,8 +266,8 @@ class ISPH:
         P.x[:n, 1] = np.where(f, T.to_real(xh, zh), P.x[:n, 1])
 
     def _reflect(self, P, fluid):
-        """Safety net (METHOD.md §5 step 15): mirror fluid particles that crossed the analysis bed
-        or a side wall back inside and reverse their normal velocity component."""
+        """Safety net (METHOD.md §5 step 15): mirror owned fluid particles (mask ``fluid``) that
+        crossed the analysis bed or a side wall back inside and reverse their normal velocity."""
         c = self.cfg
         T = c.transform
         idx = np.flatnonzero(fluid)
@@ -263,28 +285,66 @@ class ISPH:
         P.x[idx, 0], P.x[idx, 1] = x, z
         P.v[idx, 0], P.v[idx, 1] = T.velocity_to_real(x, z, uh, wh)
 
-    def _check(self, P, fluid, t, step_no):
-        """Stop with a diagnostic when the state is not finite, a particle escaped the scene, or the
-        pressure blew up (|p| > 100 x the hydrostatic pressure of the full tank)."""
+    def _check(self, P, fluid, t, step_no, halo):
+        """Stop (on every rank) with a diagnostic when the state is not finite, a particle escaped
+        the scene, or the pressure blew up (|p| > 100 x the hydrostatic pressure of the tank)."""
+        message = self._problem(P, fluid, t, step_no, halo.min(float(P.x[:P.n_owned, 1].min())))
+        message = halo.first_error(message)
+        if message is not None:
+            raise UnstableRun(message)
+
+    def _problem(self, P, fluid, t, step_no, z_low):
         c = self.cfg
-        bad = ~np.all(np.isfinite(P.x), axis=1) | ~np.all(np.isfinite(P.v), axis=1) | \
-            ~np.isfinite(P.p)
+        n = P.n_owned
+        X, V, Pp = P.x[:n], P.v[:n], P.p[:n]
+        bad = ~np.all(np.isfinite(X), axis=1) | ~np.all(np.isfinite(V), axis=1) | ~np.isfinite(Pp)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise UnstableRun(f"non-finite state at step {step_no}, t = {t:.6g} s: particle "
-                              f"{P.gid[i]} at {_fmt(P.x[i])}, v = {_fmt(P.v[i])}, p = {P.p[i]:.4g} "
-                              f"({int(bad.sum())} particles affected)")
-        out = fluid & ((P.x[:, 0] < c.x_min - self._escape) | (P.x[:, 0] > c.x_max + self._escape))
+            return (f"non-finite state at step {step_no}, t = {t:.6g} s: particle "
+                    f"{P.gid[i]} at {_fmt(X[i])}, v = {_fmt(V[i])}, p = {Pp[i]:.4g} "
+                    f"({int(bad.sum())} particles affected)")
+        out = fluid & ((X[:, 0] < c.x_min - self._escape) | (X[:, 0] > c.x_max + self._escape))
         if out.any():
             i = int(np.flatnonzero(out)[0])
-            raise UnstableRun(f"particle {P.gid[i]} escaped through a side wall at step {step_no}, "
-                              f"t = {t:.6g} s: x = {_fmt(P.x[i])}, v = {_fmt(P.v[i])}")
-        p_scale = c.rho * max(c.gravity, 1.0) * max(c.z_top - float(P.x[:, 1].min()), c.dx)
-        big = np.abs(P.p) > 100.0 * p_scale
+            return (f"particle {P.gid[i]} escaped through a side wall at step {step_no}, "
+                    f"t = {t:.6g} s: x = {_fmt(X[i])}, v = {_fmt(V[i])}")
+        p_scale = c.rho * max(c.gravity, 1.0) * max(c.z_top - z_low, c.dx)
+        big = np.abs(Pp) > 100.0 * p_scale
         if big.any():
-            i = int(np.argmax(np.abs(P.p)))
-            raise UnstableRun(f"pressure blow-up at step {step_no}, t = {t:.6g} s: p = {P.p[i]:.4g} Pa "
-                              f"at particle {P.gid[i]}, x = {_fmt(P.x[i])} (limit {100 * p_scale:.3g} Pa)")
+            i = int(np.argmax(np.abs(Pp)))
+            return (f"pressure blow-up at step {step_no}, t = {t:.6g} s: p = {Pp[i]:.4g} Pa "
+                    f"at particle {P.gid[i]}, x = {_fmt(X[i])} (limit {100 * p_scale:.3g} Pa)")
+        return None
+
+
+class _SerialHalo:
+    """The halo of a run without ghosts: nothing to refresh, local rows are global rows."""
+
+    def __init__(self, n):
+        self.n_global = n
+        self.ppe_rows = np.arange(n)
+
+    def refresh(self, arr):
+        return arr
+
+    def max(self, v):
+        return v
+
+    def min(self, v):
+        return v
+
+    def sum(self, v):
+        return v
+
+    def first_error(self, message):
+        return message
+
+
+def _extend(a, n):
+    """``a`` (owned rows) padded with zero ghost rows to ``n`` rows."""
+    out = np.zeros((n,) + a.shape[1:], dtype=a.dtype)
+    out[:len(a)] = a
+    return out
 
 
 def _shepard(interp, fluid_cols, wall_rows):

@@ -20,6 +20,7 @@ import time as _time
 from contextlib import contextmanager
 
 import numpy as np
+from numba import njit
 
 PREFIX = "ppe_"
 _EVENTS = {}
@@ -73,6 +74,31 @@ def set_default_options(defaults, prefix=PREFIX):
             _SET_BY_DEFAULTS.add(name)
             done.append(name)
     return done
+
+
+def sort_rows(indptr, cols, data):
+    """CSR rows with their (global) column ids sorted within each row, ``data`` permuted alike
+    (PETSc's CSR preallocation wants sorted rows). Returns new ``(indptr, cols, data)``."""
+    c = np.ascontiguousarray(cols, dtype=np.int64).copy()
+    d = np.ascontiguousarray(data, dtype=np.float64).copy()
+    _sort_rows(np.asarray(indptr, dtype=np.int64), c, d)
+    return indptr, c, d
+
+
+@njit(cache=True)
+def _sort_rows(indptr, cols, data):
+    for i in range(indptr.shape[0] - 1):
+        a = indptr[i]
+        for p in range(a + 1, indptr[i + 1]):
+            c = cols[p]
+            v = data[p]
+            q = p - 1
+            while q >= a and cols[q] > c:
+                cols[q + 1] = cols[q]
+                data[q + 1] = data[q]
+                q -= 1
+            cols[q + 1] = c
+            data[q + 1] = v
 
 
 def unused_options():
@@ -165,6 +191,12 @@ class PressureSolver:
             x.setArray(np.asarray(guess, dtype=PETSc.ScalarType))
         t1 = _time.perf_counter()
         try:
+            # after a migration the local size changes, which PETSc accepts only after KSPReset;
+            # the reset is collective, so the decision is global; setFromOptions restores what
+            # the reset drops (viewers such as -ppe_ksp_view)
+            if self._sizes_changed(n):
+                self.ksp.reset()
+                self.ksp.setFromOptions()
             self.ksp.setOperators(A)
             with event("KSP setup"):
                 self.ksp.setUp()
@@ -192,6 +224,15 @@ class PressureSolver:
             A.destroy()
             b.destroy()
             x.destroy()
+
+    def _sizes_changed(self, n):
+        changed = getattr(self, "_n_local", n) != n
+        self._n_local = n
+        comm = self.ksp.getComm().tompi4py()
+        if comm.Get_size() > 1:
+            from mpi4py import MPI
+            changed = comm.allreduce(changed, op=MPI.LOR)
+        return changed
 
     def destroy(self):
         self.ksp.destroy()

@@ -40,9 +40,14 @@ class Region:
     velocity: tuple = (0.0, 0.0)
 
 
-def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions):
-    """Fluid and wall particles of a scene (all rows owned); fluid rows first.
+def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions,
+                x_range=(-np.inf, np.inf)):
+    """Fluid and wall particles of a scene whose column centres lie in ``x_range`` (a rank's slab;
+    default everything), all rows owned; fluid rows first.
 
+    Global ids do not depend on ``x_range``: they number the whole scene column by column (fluid
+    regions in order, then the bottom dummy rows, then the side dummy columns), and only the
+    per-column counts of the whole scene are computed (O(columns)), never its particles.
     Raises ``ValueError`` naming the offending quantity for a domain width that is not a multiple
     of ``dx`` or a scene without fluid particles.
     """
@@ -52,67 +57,83 @@ def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions):
                          f"resolution.dx = {dx:g} (the side walls sit half a spacing outside the "
                          f"outermost particle columns)")
     ncols = int(round(ncols))
+    lo, hi = x_range
     xc = x_min + (np.arange(ncols) + 0.5) * dx
-    fluid = [_fill_region(transform, xc, dx, r) for r in regions]
-    fluid = [f for f in fluid if f is not None]
-    if not fluid:
+    fluid, base = [], 0
+    for r in regions:
+        cols, zs, n = _region_columns(transform, xc, dx, r)
+        start = base + np.cumsum(n) - n
+        base += int(n.sum())
+        sel = (cols >= lo) & (cols < hi)
+        fluid.append(_fluid_particles(cols[sel], zs[sel], n[sel], start[sel], dx, r.velocity))
+    if base == 0:
         raise ValueError("the fluid regions hold no particle at this resolution (every column "
                          "is shallower than dx/2 in analysis space)")
+    wx, wzh, wgid = _walls(transform, x_min, ncols, z_top, dx, wall_layers, base, lo, hi)
     fx = np.concatenate([f[0] for f in fluid])
-    fzh = np.concatenate([f[1] for f in fluid])
-    fvol = np.concatenate([f[2] for f in fluid])
-    fv = np.concatenate([f[3] for f in fluid])
-    wx, wzh = _walls(transform, x_min, ncols, z_top, dx, wall_layers)
-    x = np.concatenate((fx, wx))
-    zh = np.concatenate((fzh, wzh))
-    pos = np.column_stack((x, transform.to_real(x, zh)))
     n_f, n_w = len(fx), len(wx)
+    x = np.concatenate((fx, wx))
+    zh = np.concatenate([f[1] for f in fluid] + [wzh])
+    pos = np.column_stack((x, transform.to_real(x, zh)))
     v = np.zeros((n_f + n_w, 2))
-    v[:n_f] = fv
+    v[:n_f] = np.concatenate([f[3] for f in fluid]).reshape(-1, 2)
     kind = np.concatenate((np.full(n_f, FLUID, np.int8), np.full(n_w, WALL, np.int8)))
-    vol = np.concatenate((fvol, np.full(n_w, dx * dx)))
-    return Particles(pos, v, np.zeros(n_f + n_w), kind, np.arange(n_f + n_w, dtype=np.int64), vol)
+    vol = np.concatenate([f[2] for f in fluid] + [np.full(n_w, dx * dx)])
+    gid = np.concatenate([f[4] for f in fluid] + [wgid])
+    return Particles(pos, v, np.zeros(n_f + n_w), kind, gid, vol)
 
 
-def _fill_region(transform, xc, dx, region):
+def column_weights(transform, x_min, x_max, dx, regions):
+    """``(x_c, fluid particles per column)`` of the whole scene (for the initial slab edges)."""
+    ncols = int(round((x_max - x_min) / dx))
+    xc = x_min + (np.arange(ncols) + 0.5) * dx
+    w = np.zeros(ncols)
+    for r in regions:
+        cols, zs, n = _region_columns(transform, xc, dx, r)
+        w[np.rint((cols - x_min) / dx - 0.5).astype(np.int64)] += n
+    return xc, w
+
+
+def _region_columns(transform, xc, dx, region):
+    """Columns of a region with at least one particle: centres, analysis surface, counts."""
     cols = xc[(xc >= region.x0) & (xc < region.x1)]
-    if cols.size == 0:
-        return None
     zs = transform.to_analysis(cols, np.full_like(cols, region.level))
-    n = np.rint(zs / dx).astype(np.int64)
-    n[zs <= 0.0] = 0
+    n = np.where(zs > 0.0, np.rint(zs / dx), 0).astype(np.int64)
     keep = n > 0
-    cols, zs, n = cols[keep], zs[keep], n[keep]
-    if cols.size == 0:
-        return None
+    return cols[keep], zs[keep], n[keep]
+
+
+def _fluid_particles(cols, zs, n, gid_start, dx, velocity):
     total = int(n.sum())
     col = np.repeat(np.arange(len(cols)), n)
     k = np.arange(total) - np.repeat(np.cumsum(n) - n, n)         # index within the column
-    mid = np.where(n > 2, (zs - 2.0 * dx) / np.maximum(n - 2, 1), zs / n)   # inner cell height
+    mid = np.where(n > 2, (zs - 2.0 * dx) / np.maximum(n - 2, 1), zs / np.maximum(n, 1))
     kk, nn, zc, mc = k, n[col], zs[col], mid[col]
     three = nn > 2
     zhat = np.where(three, dx + (kk - 0.5) * mc, (kk + 0.5) * mc)
     zhat = np.where(three & (kk == 0), 0.5 * dx, zhat)
     zhat = np.where(three & (kk == nn - 1), zc - 0.5 * dx, zhat)
     cell = np.where(three & ((kk == 0) | (kk == nn - 1)), dx, mc)
-    vol = dx * cell
-    vel = np.broadcast_to(np.asarray(region.velocity, dtype=float), (total, 2))
-    return cols[col], zhat, vol, vel
+    vel = np.broadcast_to(np.asarray(velocity, dtype=float), (total, 2))
+    return cols[col], zhat, dx * cell, vel, gid_start[col] + k
 
 
-def _walls(transform, x_min, ncols, z_top, dx, layers):
-    # bottom rows, including the corners under the side-wall columns
+def _walls(transform, x_min, ncols, z_top, dx, layers, gid0, lo, hi):
+    """Dummy particles in [lo, hi): bottom rows under the whole width (corners included), then
+    side columns up to the analysis height of z_top; gids from ``gid0`` in that global order."""
     kx = np.arange(-layers, ncols + layers)
     bx = x_min + (kx + 0.5) * dx
-    bz = -(np.arange(layers) + 0.5) * dx
-    BX, BZ = np.meshgrid(bx, bz, indexing="ij")
-    xs, zs = [BX.ravel()], [BZ.ravel()]
-    # side columns up to the analysis height of z_top at that column
-    side = np.concatenate((np.arange(-layers, 0), np.arange(ncols, ncols + layers)))
-    for k in side:
-        x = x_min + (k + 0.5) * dx
-        top = float(transform.to_analysis(np.array([x]), np.array([z_top]))[0])
-        m = np.arange(max(int(np.floor(top / dx - 0.5)) + 1, 0))
-        xs.append(np.full(m.size, x))
-        zs.append((m + 0.5) * dx)
-    return np.concatenate(xs), np.concatenate(zs)
+    side_k = np.concatenate((np.arange(-layers, 0), np.arange(ncols, ncols + layers)))
+    sx = x_min + (side_k + 0.5) * dx
+    top = transform.to_analysis(sx, np.full(sx.shape, z_top))
+    m = np.maximum(np.floor(top / dx - 0.5).astype(np.int64) + 1, 0)
+    cols = np.concatenate((bx, sx))
+    counts = np.concatenate((np.full(bx.size, layers, np.int64), m))
+    bottom = np.concatenate((np.ones(bx.size, bool), np.zeros(sx.size, bool)))
+    start = gid0 + np.cumsum(counts) - counts
+    sel = (cols >= lo) & (cols < hi)
+    cols, counts, bottom, start = cols[sel], counts[sel], bottom[sel], start[sel]
+    col = np.repeat(np.arange(len(cols)), counts)
+    k = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    zhat = np.where(bottom[col], -(k + 0.5) * dx, (k + 0.5) * dx)
+    return cols[col], zhat, start[col] + k

@@ -17,9 +17,10 @@ from . import diagnostics, ppe
 from .case import Case, CaseError, parse_case
 from .isph import ISPH, StepConfig, UnstableRun
 from .kernels import get_kernel
-from .parallel import Communicator
+from .parallel import SlabDecomposition
 from .ppe import PPEError, PressureSolver
-from .scene import Region, build_scene
+from .particles import FLUID
+from .scene import Region, build_scene, column_weights
 
 
 def load_case(source, comm=None):
@@ -48,20 +49,28 @@ class Simulation:
 
     def __init__(self, case, comm=None):
         self.case = case
-        self.comm = Communicator(comm)
-        self.comm.require_serial()
         self.transform = case.transform.build()
         res = case.resolution
         self.kernel = get_kernel(res.kernel)
         self.dx = res.dx
         self.h = res.smoothing_length
         d = case.domain
-        regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity)) for r in case.fluid]
         try:
-            self.particles = build_scene(self.transform, d.x_min, d.x_max, d.z_top, self.dx,
-                                         res.n_wall_layers, regions)
+            self.dec = SlabDecomposition(comm, d.x_min, d.x_max,
+                                         self.kernel.support_radius(self.h))
         except ValueError as exc:
             raise CaseError(f"domain/resolution: {exc}") from None
+        regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity)) for r in case.fluid]
+        try:
+            xc, weight = column_weights(self.transform, d.x_min, d.x_max, self.dx, regions)
+            self.dec.set_edges_by_weight(xc + 0.5 * self.dx, weight)
+            e = self.dec.edges
+            self.particles = build_scene(self.transform, d.x_min, d.x_max, d.z_top, self.dx,
+                                         res.n_wall_layers, regions,
+                                         x_range=(e[self.dec.rank], e[self.dec.rank + 1]))
+        except ValueError as exc:
+            raise CaseError(f"domain/resolution: {exc}") from None
+        self.n_global = self.dec.sum(self.particles.n)
         st = case.stabilisation
         fs = case.free_surface
         tm = case.time
@@ -80,22 +89,35 @@ class Simulation:
         self.step_no = 0
         self.stepper = None
         self.last_info = None
+        self.imbalance = self.dec.imbalance(int(np.count_nonzero(self.particles.fluid)))
 
     # ------------------------------------------------------------------------------------------
     @property
     def n_particles(self):
-        return self.particles.n
+        """Global number of particles (constant)."""
+        return self.n_global
 
     def _ensure_stepper(self):
         if self.stepper is None:
-            self.stepper = ISPH(self.config, PressureSolver(dict(self.case.solver), self.comm.comm))
+            self.stepper = ISPH(self.config, PressureSolver(dict(self.case.solver), self.dec.comm))
         return self.stepper
 
     def step(self):
-        """One time step; returns its :class:`~sph2mpi.isph.StepInfo`."""
+        """One time step (collective): migrate, rebalance every ``parallel.rebalance_every`` steps
+        when needed, build the ghost layer, advance; returns the :class:`~sph2mpi.isph.StepInfo`."""
         s = self._ensure_stepper()
-        dt = s.time_step(self.particles)
-        info = s.step(self.particles, dt, self.t, self.step_no)
+        dec = self.dec
+        P = dec.migrate(self.particles)
+        par = self.case.parallel
+        if dec.size > 1 and self.step_no % par.rebalance_every == 0:
+            self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
+            if self.imbalance > par.max_imbalance:
+                P = dec.balance(P)
+                self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
+        dt = s.time_step(P, reduce_min=dec.min)
+        G, halo = dec.halo(P)
+        info = s.step(G, dt, self.t, self.step_no, halo)
+        self.particles = G.subset(np.arange(G.n_owned)) if G.n_owned < G.n else G
         self.t += dt
         self.step_no += 1
         self.last_info = info
@@ -119,14 +141,27 @@ class Simulation:
                                      else np.zeros(n, dtype=bool)),
         }
         names = set(self.case.output.fields) | {"position"}
-        return {k: np.array(everything[k]()) for k in everything if k in names}
+        local = {k: np.array(everything[k]()) for k in everything if k in names}
+        return self.dec.gather(local, P.gid[:n])          # rank 0: sorted by global id
 
     def gauge_values(self):
+        """Water levels at the gauges (collective; the value on rank 0)."""
         g = self.case.output.gauges
         if not g:
             return np.zeros(0)
-        return diagnostics.water_levels(self.particles, self.transform, [x.x for x in g], self.dx,
-                                        self.kernel.support_radius(self.h))
+        P = self.particles
+        rc = self.kernel.support_radius(self.h)
+        xs = np.array([x.x for x in g])
+        near = (P.kind == FLUID) & (np.min(np.abs(P.x[:, 0][:, None] - xs[None, :]), axis=1)
+                                    <= self.dx + rc)
+        got = self.dec.gather({"x": P.x[near], "v": P.v[near], "p": P.p[near],
+                               "kind": P.kind[near], "vol": P.vol[near]}, P.gid[near])
+        if got is None:
+            return None
+        from .particles import Particles
+        Q = Particles(got["x"], got["v"], got["p"], got["kind"], np.arange(len(got["x"])),
+                      got["vol"])
+        return diagnostics.water_levels(Q, self.transform, xs, self.dx, rc)
 
     # ------------------------------------------------------------------------------------------
     def run(self, end=None, max_steps=None, write=True, quiet=False, stream=None):
@@ -142,15 +177,20 @@ class Simulation:
         stream = sys.stdout if stream is None else stream
         self._ensure_stepper()
         writer = None
-        if write:
+        root = self.dec.is_root
+        problem = None
+        if write and root:
             try:
                 writer = RunWriter(str(case.output_dir), case.name, case.source,
-                                   attrs={"n_particles": self.particles.n, "dx": self.dx,
+                                   attrs={"n_particles": self.n_global, "dx": self.dx,
                                           "scheme": case.scheme, "transform": case.transform.kind},
                                    gauges=[(g.name, g.x) for g in case.output.gauges])
             except OSError as exc:
-                raise CaseError(f"output.directory: cannot write the run files into "
-                                f"{str(case.output_dir)!r}: {exc.strerror or exc}") from None
+                problem = (f"output.directory: cannot write the run files into "
+                           f"{str(case.output_dir)!r}: {exc.strerror or exc}")
+        problem = self.dec.first_error(problem)              # every rank stops, not only rank 0
+        if problem is not None:
+            raise CaseError(problem.split("] ", 1)[-1])
         out_dt = case.output.interval
         g_dt = case.output.gauge_interval
         next_frame = self.t
@@ -162,13 +202,17 @@ class Simulation:
         steps0 = self.step_no
         try:
             while True:
-                if writer is not None and self.t >= next_gauge - 1e-12 and case.output.gauges:
+                if write and self.t >= next_gauge - 1e-12 and case.output.gauges:
                     with ppe.event("output"):
-                        writer.write_gauges(self.t, self.gauge_values())
+                        values = self.gauge_values()
+                        if writer is not None:
+                            writer.write_gauges(self.t, values)
                     next_gauge = self.t if g_dt is None else next_gauge + g_dt
-                if writer is not None and self.t >= next_frame - 1e-12:
+                if write and self.t >= next_frame - 1e-12:
                     with ppe.event("output"):
-                        writer.write_frame(self.t, self.step_no, self.fields())
+                        fields = self.fields()
+                        if writer is not None:
+                            writer.write_frame(self.t, self.step_no, fields)
                     frames += 1
                     next_frame += out_dt
                 done = self.t >= end - 1e-12 or (max_steps is not None and
@@ -178,17 +222,21 @@ class Simulation:
                 info = self.step()
                 its.append(info.ksp_iterations)
                 now = _time.perf_counter()
-                if not quiet and self.comm.is_root and now - last_print >= case.output.progress_interval:
+                if not quiet and root and now - last_print >= case.output.progress_interval:
                     last_print = now
                     print(self._progress(end, now - t_wall, self.step_no - steps0), file=stream,
                           flush=True)
-            if writer is not None and frames and self.t > next_frame - out_dt + 1e-12:
-                writer.write_frame(self.t, self.step_no, self.fields())
+            if write and frames and self.t > next_frame - out_dt + 1e-12:
+                fields = self.fields()
+                if writer is not None:
+                    writer.write_frame(self.t, self.step_no, fields)
                 frames += 1
         except (UnstableRun, PPEError) as exc:
-            if writer is not None:
-                writer.write_frame(self.t, self.step_no, self.fields())
-                writer.close()
+            if write:
+                fields = self.fields()
+                if writer is not None:
+                    writer.write_frame(self.t, self.step_no, fields)
+                    writer.close()
                 exc.args = (f"{exc.args[0]}; the state at failure is the last frame of "
                             f"{case.output_dir / (case.name + '.h5')}",)
             raise
@@ -197,24 +245,25 @@ class Simulation:
                 writer.close()
         wall = _time.perf_counter() - t_wall
         nsteps = self.step_no - steps0
-        if not quiet and self.comm.is_root:
+        if not quiet and root:
             print(self._progress(end, wall, nsteps), file=stream, flush=True)
         return RunSummary(self.t, nsteps, frames, wall,
-                          self.particles.n * nsteps / wall if wall > 0 else 0.0,
+                          self.n_global * nsteps / wall if wall > 0 else 0.0,
                           float(np.mean(its)) if its else 0.0,
-                          diagnostics.max_speed(self.particles),
+                          self.dec.max(diagnostics.max_speed(self.particles)),
                           str(case.output_dir / (case.name + ".h5")) if write else "")
 
     def _progress(self, end, wall, nsteps):
         info = self.last_info
-        rate = self.particles.n * nsteps / wall if wall > 0 else 0.0
+        rate = self.n_global * nsteps / wall if wall > 0 else 0.0
         remaining = (end - self.t) / max(self.t, 1e-300) * wall if self.t > 0 else float("nan")
         eta = "--:--:--" if not math.isfinite(remaining) else _hms(max(remaining, 0.0))
         if info is None:
             return f"t = {self.t:.4f}/{end:g} s  step {self.step_no}"
         return (f"t = {self.t:.4f}/{end:g} s  step {self.step_no}  dt {info.dt:.2e}  "
                 f"KSP {info.ksp_iterations}  |v|max {info.max_speed:.2e} m/s  "
-                f"{rate:.3g} particle-steps/s  ETA {eta}")
+                f"{rate:.3g} particle-steps/s  ETA {eta}"
+                + (f"  imbalance {100 * self.imbalance:.0f}%" if self.dec.size > 1 else ""))
 
 
 def _hms(seconds):

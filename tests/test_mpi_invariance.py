@@ -1,0 +1,75 @@
+"""MPI slabs (issue 4): results do not depend on the rank count, every particle is owned exactly
+once after every step, and particles migrate. Runs under ``mpirun -n 2`` and ``-n 3``
+(./run test); the 1-rank reference runs on rank 0 with ``COMM_SELF`` in the same job."""
+
+import numpy as np
+import pytest
+import yaml
+
+from sph2mpi.simulation import load_case
+
+RTOL = 1e-8
+
+
+def cosine_tank(tmp):
+    with open("cases/hydrostatic_cosine_bottom.yaml") as f:
+        case = yaml.safe_load(f)
+    case["output"]["directory"] = str(tmp)
+    case["solver"] = {"ksp_rtol": 1e-13, "ksp_atol": 1e-12}
+    return case
+
+
+def dam_over_bump(tmp):
+    """A 20 x 20 cm column released over a 4 cm bump in an 80 cm tank (dx = 2 cm)."""
+    return {
+        "name": "dam_over_bump",
+        "domain": {"x_min": 0.0, "x_max": 0.8, "z_top": 0.4},
+        "resolution": {"dx": 0.02},
+        "transform": {"kind": "bottom_fitted",
+                      "bottom": {"kind": "piecewise_linear", "smooth_width": 0.06,
+                                 "points": [[0.3, 0.0], [0.45, 0.04], [0.6, 0.0]]}},
+        "fluid": [{"x": [0.0, 0.2], "level": 0.2}],
+        "stabilisation": {"gamma": 0.01, "ops": {"enabled": True}, "ds": {"enabled": True},
+                          "xsph": {"enabled": True}},
+        "time": {"end": 1.0},
+        "output": {"directory": str(tmp)},
+        "parallel": {"rebalance_every": 20, "max_imbalance": 0.05},
+        "solver": {"ksp_rtol": 1e-13, "ksp_atol": 1e-12},
+    }
+
+
+def run(case, comm, steps, check_ownership=False):
+    sim = load_case(case, comm=comm)
+    n0 = sim.n_particles
+    for _ in range(steps):
+        sim.step()
+        if check_ownership:
+            g = comm.allgather(sim.particles.gid)
+            allg = np.concatenate(g)
+            assert len(allg) == n0 and np.array_equal(np.sort(allg), np.arange(n0))
+    P = sim.particles
+    return sim, sim.dec.gather({"x": P.x, "v": P.v, "p": P.p}, P.gid)
+
+
+def compare(par, ser):
+    for key, scale in (("x", 1.0), ("v", None), ("p", None)):
+        a, b = par[key], ser[key]
+        s = scale or max(np.abs(b).max(), 1e-30)
+        assert a.shape == b.shape
+        assert np.abs(a - b).max() <= RTOL * s, (key, np.abs(a - b).max() / s)
+
+
+@pytest.mark.mpi(nprocs=(2, 3))
+@pytest.mark.parametrize("make, steps", [(cosine_tank, 40), (dam_over_bump, 300)])
+def test_rank_count_invariance(comm, tmp_path_factory, make, steps):
+    from mpi4py import MPI
+    tmp = comm.bcast(str(tmp_path_factory.mktemp("inv")) if comm.rank == 0 else None)
+    sim, par = run(make(tmp), comm, steps, check_ownership=(make is dam_over_bump))
+    if make is dam_over_bump:
+        moved = comm.allreduce(int(np.count_nonzero(sim.particles.x[:, 0] > 0.2 + 0.01)))
+        assert moved > 50                               # the front crossed slab edges
+    if comm.rank == 0:
+        serial, ser = run(make(tmp), MPI.COMM_SELF, steps)
+        assert serial.n_particles == sim.n_particles
+        compare(par, ser)
+    comm.Barrier()
