@@ -17,6 +17,8 @@ code.
   identical for any rank count).
 """
 
+from time import perf_counter
+
 import numpy as np
 
 # packed particle row: x, z, u, w, p, vol, kind, gid (gid < 2**53 is exact in float64)
@@ -69,6 +71,7 @@ class SlabDecomposition:
                 f"most mpirun -n {most}")
         inner = np.linspace(self.x_min, self.x_max, self.size + 1)[1:-1]
         self.edges = np.concatenate(([-np.inf], inner, [np.inf]))
+        self.timings = {"exchange": 0.0}         # wall seconds in migration, halos, refreshes
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -166,10 +169,10 @@ class SlabDecomposition:
     # particles -------------------------------------------------------------------------------
     def migrate(self, P):
         """Send every owned particle to the rank owning its x (collective ``Alltoallv``)."""
-        from .particles import Particles
         P = P.subset(np.arange(P.n_owned)) if P.n_owned < P.n else P
         if self.size == 1:
             return P
+        t0 = perf_counter()
         MPI = _mpi()
         dest = self.owner(P.x[:, 0])
         order = np.argsort(dest, kind="stable")
@@ -182,7 +185,9 @@ class SlabDecomposition:
         self.comm.Alltoallv([send, (sc, _displ(sc)), MPI.DOUBLE],
                             [recv, (rc, _displ(rc)), MPI.DOUBLE])
         Q = _unpack(recv)
-        return Q.subset(np.argsort(Q.gid, kind="stable"))      # deterministic local order
+        Q = Q.subset(np.argsort(Q.gid, kind="stable"))         # deterministic local order
+        self.timings["exchange"] += perf_counter() - t0
+        return Q
 
     def halo(self, P):
         """Owned particles + ghosts within the ghost width of each edge (collective).
@@ -192,6 +197,7 @@ class SlabDecomposition:
         n = P.n_owned
         if self.size == 1:
             return P, Halo(self, n, n, [], [], 0, n)
+        t0 = perf_counter()
         x = P.x[:n, 0]
         lo, hi = self.edges[self.rank], self.edges[self.rank + 1]
         to_left = np.flatnonzero(x < lo + self.ghost_width) if self.rank > 0 else np.zeros(0, int)
@@ -215,9 +221,9 @@ class SlabDecomposition:
             [P.subset(np.arange(n)), ghosts])
         G.n_owned = n
         offset = self.exscan(n)
-        plan = Halo(self, n, G.n, [to_left, to_right], recv_counts, offset=offset,
-                    n_global=self.sum(n))
-        return G, plan
+        n_global = self.sum(n)
+        self.timings["exchange"] += perf_counter() - t0
+        return G, Halo(self, n, G.n, [to_left, to_right], recv_counts, offset, n_global)
 
     def gather(self, fields, gid):
         """Per-particle arrays of the owned rows gathered on rank 0, sorted by global id
@@ -267,7 +273,7 @@ class Halo:
         if self.dec.size == 1 or not self.send:
             return arr
         dec = self.dec
-        MPI = _mpi()
+        t0 = perf_counter()
         a = np.asarray(arr)
         start = self.n_owned
         # first block of ghosts came from the right neighbour (its to_left), then from the left
@@ -278,6 +284,7 @@ class Halo:
             dec.comm.Sendrecv(sendbuf, dest=dest, recvbuf=recvbuf, source=src)
             a[start:start + cnt] = recvbuf
             start += cnt
+        dec.timings["exchange"] += perf_counter() - t0
         return a
 
 

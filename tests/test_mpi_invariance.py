@@ -73,3 +73,16 @@ def test_rank_count_invariance(comm, tmp_path_factory, make, steps):
         assert serial.n_particles == sim.n_particles
         compare(par, ser)
     comm.Barrier()
+
+
+@pytest.mark.mpi(nprocs=(2, 3))
+def test_slabs_narrower_than_two_ghost_widths_are_refused(comm, tmp_path_factory):
+    """0.2 m wide, dx = 2 cm: the ghost width is 6 cm, so slabs need 12 cm: only -n 1 fits."""
+    from sph2mpi.case import CaseError
+    case = dam_over_bump("/tmp/unused")
+    case["domain"]["x_max"] = 0.2
+    case["transform"] = {"kind": "identity"}
+    case["fluid"] = [{"x": [0.0, 0.1], "level": 0.1}]
+    with pytest.raises(CaseError, match=rf"{comm.size} ranks give slabs .* narrower than two ghost "
+                                        r"widths .*this case supports at most mpirun -n 1"):
+        load_case(case, comm=comm)
