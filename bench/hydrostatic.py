@@ -29,7 +29,6 @@ def one(case_name, scheme, end, outdir):
     import petsc4py
     petsc4py.init([sys.argv[0]])
     import yaml
-    import numpy as np
     from sph2mpi import diagnostics
     from sph2mpi.isph import UnstableRun
     from sph2mpi.ppe import PPEError

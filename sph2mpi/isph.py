@@ -20,7 +20,7 @@ from .kernels import Kernel
 from .neighbors import build_neighbors
 from .operators import Stencil, indicators, interpolation
 from .ops import ops_shift, surface_normals
-from .particles import FLUID, Particles
+from .particles import FLUID
 from .ppe import sort_rows
 
 
@@ -287,7 +287,8 @@ class ISPH:
 
     def _check(self, P, fluid, t, step_no, halo):
         """Stop (on every rank) with a diagnostic when the state is not finite, a particle escaped
-        the scene, or the pressure blew up (|p| > 100 x the hydrostatic pressure of the tank)."""
+        the scene, a fluid speed exceeds 20 sqrt(g H) (H = wall top - lowest particle), or the
+        pressure blew up (|p| > 100 rho g H)."""
         message = self._problem(P, fluid, t, step_no, halo.min(float(P.x[:P.n_owned, 1].min())))
         message = halo.first_error(message)
         if message is not None:
@@ -308,7 +309,16 @@ class ISPH:
             i = int(np.flatnonzero(out)[0])
             return (f"particle {P.gid[i]} escaped through a side wall at step {step_no}, "
                     f"t = {t:.6g} s: x = {_fmt(X[i])}, v = {_fmt(V[i])}")
-        p_scale = c.rho * max(c.gravity, 1.0) * max(c.z_top - z_low, c.dx)
+        depth = max(c.z_top - z_low, c.dx)
+        v_limit = 20.0 * np.sqrt(max(c.gravity, 1.0) * depth)     # 20x the fastest gravity wave
+        speed = np.sqrt(np.sum(V * V, axis=1))
+        fast = fluid & (speed > v_limit)
+        if fast.any():
+            i = int(np.flatnonzero(fast)[np.argmax(speed[fast])])
+            return (f"velocity above the bound at step {step_no}, t = {t:.6g} s: |v| = "
+                    f"{speed[i]:.4g} m/s > {v_limit:.3g} m/s (20 sqrt(g H)) at particle {P.gid[i]}, "
+                    f"x = {_fmt(X[i])}")
+        p_scale = c.rho * max(c.gravity, 1.0) * depth
         big = np.abs(Pp) > 100.0 * p_scale
         if big.any():
             i = int(np.argmax(np.abs(Pp)))

@@ -140,3 +140,26 @@ def test_ds_matches_pairwise_reference():
     # momentum of a fluid-fluid pair is conserved (equal and opposite for equal masses)
     both = close & movable[j] & (mass[i] > 0)
     assert both.any()
+
+
+@pytest.mark.parametrize("field, value, words", [
+    ("v", 1e3, "velocity above the bound at step 7, t = 0.125 s"),
+    ("v", np.nan, "non-finite state at step 7, t = 0.125 s"),
+    ("p", 1e9, "pressure blow-up at step 7, t = 0.125 s"),
+    ("x", -1.0, "escaped through a side wall at step 7, t = 0.125 s"),
+])
+def test_stability_monitors_name_what_when_and_where(tmp_path, field, value, words):
+    """Each monitor of isph.ISPH._check stops the run with a message naming the monitor, the step,
+    the time, the particle and its position (METHOD.md; DEVELOPERS.md 'a run that goes unstable')."""
+    from sph2mpi.isph import UnstableRun, _SerialHalo
+    sim = tank(tmp_path)
+    sim.step()
+    P = sim.particles
+    i = int(np.flatnonzero(P.kind == FLUID)[100])
+    if field == "x":
+        P.x[i, 0] = value
+    else:
+        getattr(P, field)[i] = value
+    with pytest.raises(UnstableRun, match=words) as err:
+        sim.stepper._check(P, P.kind == FLUID, 0.125, 7, _SerialHalo(P.n))
+    assert f"particle {P.gid[i]}" in str(err.value) and "x = (" in str(err.value)
