@@ -302,7 +302,7 @@ class ISPH:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             return (f"non-finite state at step {step_no}, t = {t:.6g} s: particle "
-                    f"{P.gid[i]} at {_fmt(X[i])}, v = {_fmt(V[i])}, p = {Pp[i]:.4g} "
+                    f"{P.gid[i]}, x = {_fmt(X[i])}, v = {_fmt(V[i])}, p = {Pp[i]:.4g} "
                     f"({int(bad.sum())} particles affected)")
         out = fluid & ((X[:, 0] < c.x_min - self._escape) | (X[:, 0] > c.x_max + self._escape))
         if out.any():
