@@ -24,8 +24,9 @@ ROOT = os.path.dirname(HERE)
 CASES = ["hydrostatic_tank", "hydrostatic_ellipsoidal", "hydrostatic_cosine_bottom"]
 
 
-def one(case_name, scheme, end, outdir):
-    """Run one case in this process; print a JSON line with the results."""
+def one(case_name, scheme, end, outdir, transform=None, tag=""):
+    """Run one case in this process (optionally with its ``transform`` block replaced, e.g.
+    ``{"kind": "ellipsoidal", "alpha": 1.5}``); print a JSON line with the results."""
     import petsc4py
     petsc4py.init([sys.argv[0]])
     import yaml
@@ -38,7 +39,9 @@ def one(case_name, scheme, end, outdir):
     with open(os.path.join(ROOT, "cases", case_name + ".yaml")) as f:
         case = yaml.safe_load(f)
     case["scheme"] = scheme
-    case["name"] = f"{case_name}_{scheme}"
+    case["name"] = f"{case_name}{tag}_{scheme}"
+    if transform is not None:
+        case["transform"] = transform
     case["output"]["directory"] = outdir
     case["output"]["interval"] = max(end / 20, 1e-3)
     sim = load_case(case)
@@ -52,10 +55,39 @@ def one(case_name, scheme, end, outdir):
     c = sim.case
     e, e_off = diagnostics.hydrostatic_error(sim.particles, sim.transform, c.physics.rho,
                                              c.physics.gravity, c.fluid[0].level, sim.dx)
-    print(json.dumps({"case": case_name, "scheme": scheme, "t": sim.t, "steps": sim.step_no,
+    print(json.dumps({"case": case_name, "tag": tag, "transform": case["transform"],
+                      "scheme": scheme, "t": sim.t, "steps": sim.step_no,
                       "particles": sim.particles.n, "e_L2": e, "e_L2_offset_free": e_off,
                       "max_speed": diagnostics.max_speed(sim.particles), "wall_s": wall,
                       "failure": failure, "h5": str(c.output_dir / (c.name + ".h5"))}))
+
+
+def run_jobs(jobs, end, runs_dir, n_jobs):
+    """Run ``(case, scheme, transform or None, tag)`` jobs, ``n_jobs`` processes at a time; a
+    run that dies is reported with its exit code and stderr tail and kept as a failed row."""
+    todo, results, running = list(jobs), [], []
+    while todo or running:
+        while todo and len(running) < n_jobs:
+            c, s, tr, tag = todo.pop(0)
+            cmd = [sys.executable, __file__, "--end", str(end), "--one", c, s, runs_dir,
+                   "--tag", tag] + (["--transform", json.dumps(tr)] if tr else [])
+            running.append((subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                             text=True), (c, s, tr, tag)))
+        p, (c, s, tr, tag) = running.pop(0)
+        out, err = p.communicate()
+        lines = [l for l in out.splitlines() if l.startswith("{")]
+        if p.returncode or not lines:
+            msg = f"process exit {p.returncode}: {err.strip().splitlines()[-1] if err.strip() else ''}"
+            print(f"run failed: {c} {s} {tag}: {msg}", file=sys.stderr, flush=True)
+            results.append({"case": c, "tag": tag, "transform": tr, "scheme": s, "t": float("nan"),
+                            "failure": msg})
+            continue
+        results.append(json.loads(lines[-1]))
+        r = results[-1]
+        print(f"{r['case'] + r['tag']:34s} {r['scheme']:12s} t={r['t']:.3f} e_L2={r['e_L2']:.3e} "
+              f"offset-free={r['e_L2_offset_free']:.3e} max|v|={r['max_speed']:.2e} "
+              f"wall={r['wall_s']:.0f}s {r['failure'][:120]}", flush=True)
+    return results
 
 
 def plot(results, path):
@@ -92,29 +124,16 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(HERE, "results", "hydrostatic.csv"))
     ap.add_argument("--one", nargs=3, metavar=("CASE", "SCHEME", "OUTDIR"), help=argparse.SUPPRESS)
+    ap.add_argument("--transform", default=None, help=argparse.SUPPRESS)   # JSON, with --one
+    ap.add_argument("--tag", default="", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
-        one(args.one[0], args.one[1], args.end, args.one[2])
+        one(args.one[0], args.one[1], args.end, args.one[2],
+            json.loads(args.transform) if args.transform else None, args.tag)
         return 0
     runs_dir = os.path.join(ROOT, "runs", "bench_hydrostatic")
-    todo = [(c, s) for c in args.cases for s in args.schemes]
-    results, running = [], []
-    while todo or running:
-        while todo and len(running) < args.jobs:
-            c, s = todo.pop(0)
-            cmd = [sys.executable, __file__, "--end", str(args.end), "--one", c, s, runs_dir]
-            running.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True))
-        p = running.pop(0)
-        out, _ = p.communicate()
-        lines = [l for l in out.splitlines() if l.startswith("{")]
-        if p.returncode or not lines:
-            print(f"run failed: {p.args}", file=sys.stderr)
-            continue
-        results.append(json.loads(lines[-1]))
-        r = results[-1]
-        print(f"{r['case']:28s} {r['scheme']:12s} t={r['t']:.3f} e_L2={r['e_L2']:.3e} "
-              f"offset-free={r['e_L2_offset_free']:.3e} max|v|={r['max_speed']:.2e} "
-              f"wall={r['wall_s']:.0f}s {r['failure'][:120]}", flush=True)
+    results = run_jobs([(c, s, None, "") for c in args.cases for s in args.schemes], args.end,
+                       runs_dir, args.jobs)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     keys = ["case", "scheme", "t", "steps", "particles", "e_L2", "e_L2_offset_free", "max_speed",
             "wall_s", "failure"]
