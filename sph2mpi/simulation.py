@@ -56,8 +56,10 @@ class Simulation:
         self.h = res.smoothing_length
         d = case.domain
         try:
+            # ghost width: the support plus one spacing, because OPS searches neighbours again
+            # after the particles moved (< 0.2 dx per step: CFL 0.1 plus the 0.1 dx limiter)
             self.dec = SlabDecomposition(comm, d.x_min, d.x_max,
-                                         self.kernel.support_radius(self.h))
+                                         self.kernel.support_radius(self.h) + self.dx)
         except ValueError as exc:
             raise CaseError(f"domain/resolution: {exc}") from None
         regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity)) for r in case.fluid]
@@ -116,6 +118,8 @@ class Simulation:
                 self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
         dt = s.time_step(P, reduce_min=dec.min)
         G, halo = dec.halo(P)
+        self.particles = G                      # if the step fails, its state is written as is
+        self._failing = (self.t + dt, self.step_no + 1)
         info = s.step(G, dt, self.t, self.step_no, halo)
         self.particles = G.subset(np.arange(G.n_owned)) if G.n_owned < G.n else G
         self.t += dt
@@ -232,10 +236,11 @@ class Simulation:
                     writer.write_frame(self.t, self.step_no, fields)
                 frames += 1
         except (UnstableRun, PPEError) as exc:
-            if write:
+            if write:                           # the state the failing step left, at its time
                 fields = self.fields()
+                t_fail, step_fail = getattr(self, "_failing", (self.t, self.step_no))
                 if writer is not None:
-                    writer.write_frame(self.t, self.step_no, fields)
+                    writer.write_frame(t_fail, step_fail, fields)
                     writer.close()
                 exc.args = (f"{exc.args[0]}; the state at failure is the last frame of "
                             f"{case.output_dir / (case.name + '.h5')}",)

@@ -384,3 +384,28 @@ def test_plot_module_does_not_import_matplotlib():
                        env=_env(), capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"
+
+
+def test_unstable_run_stops_with_diagnostic_and_exit_3(tmp_path, cli):
+    """Ellipsoidal particles at alpha = 0.25 with the conventional scheme blow up within ~200 steps
+    (measured by bench/paper_hydrostatics.py --extended): the run stops with exit code 3 and one
+    line naming the monitor, step, time, particle and position; the frames written so far and the
+    state at failure stay readable."""
+    from sph2mpi.output import read_frames
+    with open(ROOT / "cases" / "hydrostatic_ellipsoidal.yaml") as f:
+        case = yaml.safe_load(f)
+    case["transform"] = {"kind": "ellipsoidal", "alpha": 0.25}
+    case["scheme"] = "conventional"
+    case["output"].update(directory=str(tmp_path / "out"), interval=0.02)
+    case["time"]["end"] = 1.0
+    path = tmp_path / "unstable.yaml"
+    path.write_text(yaml.safe_dump(case))
+    rc, out, err = cli([path, "--quiet"])
+    assert rc == 3
+    line, = err.splitlines()
+    assert re.match(r"sph2mpi: run stopped: (pressure blow-up|velocity above the bound|non-finite "
+                    r"state) at step \d+, t = [0-9.]+ s: .*particle \d+.*x = \(", line), line
+    frames = read_frames(tmp_path / "out" / "hydrostatic_ellipsoidal.h5")
+    assert len(frames) >= 3 and frames[0]["time"] == 0.0
+    t_fail = float(re.search(r"t = ([0-9.]+) s", line).group(1))
+    assert frames[-1]["time"] == pytest.approx(t_fail, abs=1e-9)
