@@ -96,27 +96,14 @@ def main(argv=None):
 
 
 def plot(rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    labels = [f"{r['ranks']} rank{'s' if r['ranks'] > 1 else ''}" for r in rows]
-    bottom = np.zeros(len(rows))
-    for k in rows[0]["phases_rank_max"]:
-        v = np.array([r["phases_rank_max"][k] for r in rows])
-        ax.bar(labels, v, bottom=bottom, label=k)
-        bottom += v
+    from plotting import stacked_phases
     t1 = rows[0]["seconds_per_step"]
-    for i, r in enumerate(rows):
-        ax.text(i, r["seconds_per_step"] * 1.02, f"{r['seconds_per_step']:.3f} s, eff "
-                f"{t1 / (r['ranks'] * r['seconds_per_step']):.0%}", ha="center", fontsize=8)
-    ax.set_ylabel("seconds per step (slowest rank per phase)")
-    ax.set_title(f"Strong scaling, dam break, {rows[0]['particles']:,} particles")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    stacked_phases([f"{r['ranks']} rank{'s' if r['ranks'] > 1 else ''}" for r in rows],
+                   [r["phases_rank_max"] for r in rows],
+                   "seconds per step (slowest rank per phase)",
+                   f"Strong scaling, dam break, {rows[0]['particles']:,} particles", path,
+                   notes=[f"{r['seconds_per_step']:.3f} s, eff "
+                          f"{t1 / (r['ranks'] * r['seconds_per_step']):.0%}" for r in rows])
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
 
 
 def dam_break(dx, H, tmp):
@@ -90,22 +91,11 @@ def main(argv=None):
 
 
 def plot(rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    labels = [f"N = {r[0]:,}" for r in rows]
-    bottom = np.zeros(len(rows))
-    for k in rows[0][2]:
-        v = np.array([1e6 * r[2][k] / r[0] for r in rows])
-        ax.bar(labels, v, bottom=bottom, label=k)
-        bottom += v
-    ax.set_ylabel("time per particle per step [us]")
-    ax.set_title("ISPH step cost by phase (dam break, one core)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from plotting import stacked_phases
+    stacked_phases([f"N = {r[0]:,}" for r in rows],
+                   [{k: 1e6 * v / r[0] for k, v in r[2].items()} for r in rows],
+                   "time per particle per step [us]",
+                   "ISPH step cost by phase (dam break, one core)", path)
 
 
 if __name__ == "__main__":
