@@ -24,9 +24,9 @@ ROOT = os.path.dirname(HERE)
 CASES = ["hydrostatic_tank", "hydrostatic_ellipsoidal", "hydrostatic_cosine_bottom"]
 
 
-def one(case_name, scheme, end, outdir, transform=None, tag=""):
-    """Run one case in this process (optionally with its ``transform`` block replaced, e.g.
-    ``{"kind": "ellipsoidal", "alpha": 1.5}``); print a JSON line with the results."""
+def one(case_name, scheme, end, outdir, overrides=None, tag=""):
+    """Run one case in this process, with top-level case blocks replaced by ``overrides`` (e.g.
+    ``{"transform": {"kind": "ellipsoidal", "alpha": 1.5}}``); print a JSON line with the results."""
     import petsc4py
     petsc4py.init([sys.argv[0]])
     import yaml
@@ -40,8 +40,7 @@ def one(case_name, scheme, end, outdir, transform=None, tag=""):
         case = yaml.safe_load(f)
     case["scheme"] = scheme
     case["name"] = f"{case_name}{tag}_{scheme}"
-    if transform is not None:
-        case["transform"] = transform
+    case.update(overrides or {})
     case["output"]["directory"] = outdir
     case["output"]["interval"] = max(end / 20, 1e-3)
     sim = load_case(case)
@@ -55,39 +54,73 @@ def one(case_name, scheme, end, outdir, transform=None, tag=""):
     c = sim.case
     e, e_off = diagnostics.hydrostatic_error(sim.particles, sim.transform, c.physics.rho,
                                              c.physics.gravity, c.fluid[0].level, sim.dx)
-    print(json.dumps({"case": case_name, "tag": tag, "transform": case["transform"],
+    print(json.dumps({"case": case_name, "tag": tag, "transform": case.get("transform"),
+                      "overrides": overrides or {},
                       "scheme": scheme, "t": sim.t, "steps": sim.step_no,
                       "particles": sim.particles.n, "e_L2": e, "e_L2_offset_free": e_off,
                       "max_speed": diagnostics.max_speed(sim.particles), "wall_s": wall,
                       "failure": failure, "h5": str(c.output_dir / (c.name + ".h5"))}))
 
 
-def run_jobs(jobs, end, runs_dir, n_jobs):
-    """Run ``(case, scheme, transform or None, tag)`` jobs, ``n_jobs`` processes at a time; a
-    run that dies is reported with its exit code and stderr tail and kept as a failed row."""
-    todo, results, running = list(jobs), [], []
+def run_jobs(jobs, end, runs_dir, n_jobs, fresh=False):
+    """Run ``(case, scheme, overrides or None, tag)`` jobs, ``n_jobs`` processes at a time; a
+    run that dies is reported with its exit code and stderr tail and kept as a failed row.
+
+    Every finished run is appended at once to ``runs_dir/results.jsonl``; a later call with the
+    same job and ``end`` takes it from there instead of running it again (unless ``fresh``), so
+    a sweep of hours that was interrupted continues where it stopped."""
+    os.makedirs(runs_dir, exist_ok=True)
+    cache_path = os.path.join(runs_dir, "results.jsonl")
+    cache = {}
+    if not fresh and os.path.exists(cache_path):
+        with open(cache_path) as f:
+            for line in f:
+                if line.strip():
+                    r = json.loads(line)
+                    cache[r["key"]] = r
+
+    def key(c, s, ov, tag):
+        return json.dumps([c, s, ov or {}, tag, end], sort_keys=True)
+
+    todo, results, running = [], {}, []
+    for n, job in enumerate(jobs):
+        k = key(*job)
+        if k in cache:
+            results[n] = cache[k]
+            print(f"cached: {job[0]}{job[3]} {job[1]}", flush=True)
+        else:
+            todo.append((n, job))
     while todo or running:
         while todo and len(running) < n_jobs:
-            c, s, tr, tag = todo.pop(0)
+            n, (c, s, ov, tag) = todo.pop(0)
             cmd = [sys.executable, __file__, "--end", str(end), "--one", c, s, runs_dir,
-                   "--tag", tag] + (["--transform", json.dumps(tr)] if tr else [])
+                   "--tag", tag] + (["--overrides", json.dumps(ov)] if ov else [])
             running.append((subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                             text=True), (c, s, tr, tag)))
-        p, (c, s, tr, tag) = running.pop(0)
+                                             text=True), n, (c, s, ov, tag)))
+        # wait for whichever run finishes first
+        while True:
+            done = [item for item in running if item[0].poll() is not None]
+            if done:
+                break
+            time.sleep(0.5)
+        item = done[0]
+        running.remove(item)
+        p, n, (c, s, ov, tag) = item
         out, err = p.communicate()
         lines = [l for l in out.splitlines() if l.startswith("{")]
         if p.returncode or not lines:
             msg = f"process exit {p.returncode}: {err.strip().splitlines()[-1] if err.strip() else ''}"
             print(f"run failed: {c} {s} {tag}: {msg}", file=sys.stderr, flush=True)
-            results.append({"case": c, "tag": tag, "transform": tr, "scheme": s, "t": float("nan"),
-                            "failure": msg})
+            results[n] = {"case": c, "tag": tag, "overrides": ov or {}, "scheme": s,
+                          "t": float("nan"), "failure": msg}
             continue
-        results.append(json.loads(lines[-1]))
-        r = results[-1]
+        r = results[n] = {**json.loads(lines[-1]), "key": key(c, s, ov, tag)}
+        with open(cache_path, "a") as f:
+            f.write(json.dumps(r) + "\n")
         print(f"{r['case'] + r['tag']:34s} {r['scheme']:12s} t={r['t']:.3f} e_L2={r['e_L2']:.3e} "
               f"offset-free={r['e_L2_offset_free']:.3e} max|v|={r['max_speed']:.2e} "
               f"wall={r['wall_s']:.0f}s {r['failure'][:120]}", flush=True)
-    return results
+    return [results[n] for n in sorted(results)]
 
 
 def plot(results, path):
@@ -124,12 +157,12 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(HERE, "results", "hydrostatic.csv"))
     ap.add_argument("--one", nargs=3, metavar=("CASE", "SCHEME", "OUTDIR"), help=argparse.SUPPRESS)
-    ap.add_argument("--transform", default=None, help=argparse.SUPPRESS)   # JSON, with --one
+    ap.add_argument("--overrides", default=None, help=argparse.SUPPRESS)   # JSON, with --one
     ap.add_argument("--tag", default="", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
         one(args.one[0], args.one[1], args.end, args.one[2],
-            json.loads(args.transform) if args.transform else None, args.tag)
+            json.loads(args.overrides) if args.overrides else None, args.tag)
         return 0
     runs_dir = os.path.join(ROOT, "runs", "bench_hydrostatic")
     results = run_jobs([(c, s, None, "") for c in args.cases for s in args.schemes], args.end,

@@ -30,21 +30,23 @@ EXTRA_RADII = [0.06, 0.07, 0.08]
 
 
 def jobs(alphas, radii, schemes):
+    """Largest runs first (cost ~ particle count ~ alpha), so that two workers finish together."""
     out = []
-    for a in alphas:
+    for a in sorted(alphas, reverse=True):
         for s in schemes:
-            out.append(("hydrostatic_ellipsoidal", s, {"kind": "ellipsoidal", "alpha": a},
-                        f"_alpha{a:g}"))
+            out.append(("hydrostatic_ellipsoidal", s,
+                        {"transform": {"kind": "ellipsoidal", "alpha": a}}, f"_alpha{a:g}"))
     for R in radii:
         for s in schemes:
             out.append(("hydrostatic_cosine_bottom", s,
-                        {"kind": "bottom_fitted", "bottom": {"kind": "cosine", "R": R, "Lx": 0.5}},
+                        {"transform": {"kind": "bottom_fitted",
+                                       "bottom": {"kind": "cosine", "R": R, "Lx": 0.5}}},
                         f"_R{100 * R:g}cm"))
     return out
 
 
 def parameter(r):
-    tr = r["transform"] or {}
+    tr = r.get("overrides", {}).get("transform") or r.get("transform") or {}
     return ("alpha", tr["alpha"]) if tr.get("kind") == "ellipsoidal" else ("R", tr["bottom"]["R"])
 
 
@@ -86,12 +88,15 @@ def main(argv=None):
     ap.add_argument("--extended", action="store_true", help="add the points beyond the paper")
     ap.add_argument("--schemes", nargs="+", default=["proposed", "conventional"])
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--fresh", action="store_true",
+                    help="run every point again instead of reusing runs/.../results.jsonl")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "paper_hydrostatics.csv"))
     args = ap.parse_args(argv)
     alphas = sorted(set(args.alphas + (EXTRA_ALPHAS if args.extended else [])))
     radii = sorted(set(args.radii + (EXTRA_RADII if args.extended else [])))
     runs_dir = os.path.join(hydrostatic.ROOT, "runs", "bench_paper_hydrostatics")
-    results = hydrostatic.run_jobs(jobs(alphas, radii, args.schemes), args.end, runs_dir, args.jobs)
+    results = hydrostatic.run_jobs(jobs(alphas, radii, args.schemes), args.end, runs_dir, args.jobs,
+                                   fresh=args.fresh)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     keys = ["study", "value", "scheme", "t", "steps", "particles", "e_L2", "e_L2_offset_free",
             "max_speed", "wall_s", "failure"]
