@@ -29,20 +29,42 @@ EXTRA_ALPHAS = [0.25, 3.0, 3.5, 4.0]
 EXTRA_RADII = [0.06, 0.07, 0.08]
 
 
-def jobs(alphas, radii, schemes):
-    """Largest runs first (cost ~ particle count ~ alpha), so that two workers finish together."""
+#: the seed's method as METHOD.md specifies it, and this project's defaults (README "Choosing settings")
+VARIANTS = {
+    "seed": {"moments": "analysis", "free_surface": {"scan": False}},
+    "improved": {},
+}
+
+
+#: alphas at which the improved variant is run too, to show it equals the seed's there
+ALPHA_CHECKS = (0.25, 2.5, 4.0)
+
+
+def jobs(alphas, radii, schemes, variants):
+    """Largest runs first (cost ~ particle count ~ alpha), so that two workers finish together.
+    The cosine-bed points come first: the variants differ there (for constant alpha they build
+    the same operators and flag the same surface in still water)."""
     out = []
-    for a in sorted(alphas, reverse=True):
-        for s in schemes:
-            out.append(("hydrostatic_ellipsoidal", s,
-                        {"transform": {"kind": "ellipsoidal", "alpha": a}}, f"_alpha{a:g}"))
-    for R in radii:
-        for s in schemes:
-            out.append(("hydrostatic_cosine_bottom", s,
-                        {"transform": {"kind": "bottom_fitted",
-                                       "bottom": {"kind": "cosine", "R": R, "Lx": 0.5}}},
-                        f"_R{100 * R:g}cm"))
+    for v in variants:
+        for R in radii:
+            for s in schemes:
+                out.append(("hydrostatic_cosine_bottom", s,
+                            {"transform": {"kind": "bottom_fitted",
+                                           "bottom": {"kind": "cosine", "R": R, "Lx": 0.5}},
+                             **VARIANTS[v]}, f"_R{100 * R:g}cm_{v}"))
+    for v in variants:
+        for a in sorted(alphas, reverse=True):
+            if v != "seed" and a not in ALPHA_CHECKS:
+                continue
+            for s in schemes:
+                out.append(("hydrostatic_ellipsoidal", s,
+                            {"transform": {"kind": "ellipsoidal", "alpha": a}, **VARIANTS[v]},
+                            f"_alpha{a:g}_{v}"))
     return out
+
+
+def variant(r):
+    return r["tag"].rsplit("_", 1)[-1]
 
 
 def parameter(r):
@@ -87,6 +109,7 @@ def main(argv=None):
     ap.add_argument("--radii", type=float, nargs="*", default=PAPER_RADII)
     ap.add_argument("--extended", action="store_true", help="add the points beyond the paper")
     ap.add_argument("--schemes", nargs="+", default=["proposed", "conventional"])
+    ap.add_argument("--variants", nargs="+", default=["improved", "seed"], choices=list(VARIANTS))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--fresh", action="store_true",
                     help="run every point again instead of reusing runs/.../results.jsonl")
@@ -95,7 +118,7 @@ def main(argv=None):
     alphas = sorted(set(args.alphas + (EXTRA_ALPHAS if args.extended else [])))
     radii = sorted(set(args.radii + (EXTRA_RADII if args.extended else [])))
     runs_dir = os.path.join(hydrostatic.ROOT, "runs", "bench_paper_hydrostatics")
-    results = hydrostatic.run_jobs(jobs(alphas, radii, args.schemes), args.end, runs_dir, args.jobs,
+    results = hydrostatic.run_jobs(jobs(alphas, radii, args.schemes, args.variants), args.end, runs_dir, args.jobs,
                                    fresh=args.fresh)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     keys = ["study", "value", "scheme", "t", "steps", "particles", "e_L2", "e_L2_offset_free",

@@ -48,6 +48,7 @@ __all__ = [
 
 #: the operator sets of METHOD.md §2.6 (seed Table 1)
 SCHEMES = ("proposed", "conventional")
+MOMENTS = ("analysis", "real")
 #: particle fields an output frame may hold
 OUTPUT_FIELDS = ("position", "velocity", "pressure", "kind", "id", "volume", "free_surface",
                  "analysis_position")
@@ -509,6 +510,7 @@ class FreeSurface(_Node):
     threshold: float = _f(1.7, _Real(gt=0, lt=2))
     splash: float = _f(0.4, _Real(ge=0))
     min_neighbors: int = _f(8, _Int(ge=0))
+    scan: bool = _f(True, _Bool())
 
     def _check(self, path):
         if not self.splash < self.threshold:
@@ -625,6 +627,9 @@ class Case(_Node):
         Water at rest at t = 0 (at least one region, no two overlapping in x).
     scheme : str
         ``"proposed"`` or ``"conventional"`` (METHOD.md §2.6).
+    moments : str
+        ``"analysis"`` (the seed's) or ``"real"``: where the corrected operators take their
+        Taylor moments (:mod:`sph2mpi.schemes`).
     solver : Mapping[str, str]
         PETSc options of the pressure solve, flattened (``pc_hypre_boomeramg_strong_threshold``), read-only.
     source : str
@@ -638,6 +643,7 @@ class Case(_Node):
     fluid: tuple[FluidRegion, ...] = _f((FluidRegion(x=(0.0, 0.5), level=0.25),), _Items(FluidRegion, 1))
     physics: Physics = _f(Physics(), _Section(Physics))
     scheme: str = _f("proposed", _Str(SCHEMES, what="scheme"))
+    moments: str = _f("real", _Str(MOMENTS, what="moments"))
     free_surface: FreeSurface = _f(FreeSurface(), _Section(FreeSurface))
     stabilisation: Stabilisation = _f(Stabilisation(), _Section(Stabilisation))
     time: Time = _f(Time(), _Section(Time))

@@ -68,12 +68,29 @@ physics:                   # material constants (METHOD.md §9: water)
 #   conventional  Espanol-Revenga second derivatives (eq. 22), sum-form pressure gradient (eq. 8)
 scheme: proposed
 
+# Where the corrected operators (eq. 10 and SPH(2)) take their Taylor moments:
+#   analysis  the seed's: moments of analysis-space displacements, then the chain rule (METHOD.md §3);
+#             exact for polynomials of (x, z_hat)
+#   real      moments of the real displacements mapped by the transform linearised at particle i,
+#             (x_ij, s_i x_ij + alpha_i z_ij); the kernel stays in analysis space. Exact for polynomials of
+#             the real (x, z), e.g. the hydrostatic pressure over any bed, and as well conditioned as "analysis".
+#             The same operator as "analysis" when alpha is constant and beta = 0 (ellipsoidal particles).
+#             Over the cosine bed (R = 5 cm, t = 1 s) offset-free pressure error 3.1e-5 and |v| 1.0e-5 m/s,
+#             against 1.2e-2 and 1.6e-2 m/s with "analysis" (both with free_surface.scan; bench/paper_hydrostatics.py).
+moments: real
+
 # Free-surface detection by the analysis-space position divergence d = div_hat r_hat (METHOD.md §6.2):
 # interior ~2.0, top row ~1.24, second row ~1.82.
 free_surface:
   threshold: 1.7           # d < threshold -> free-surface particle (p = 0, Dirichlet); in (0, 2)
   splash: 0.4              # d < splash -> splash particle (p = 0, no SPH(2), L = I); in [0, threshold)
   min_neighbors: 8         # fewer neighbours than this -> splash particle; integer >= 0
+  # Confirm each candidate (d < threshold) by a scan in real space: it stays a free-surface particle
+  # only if no fluid neighbour lies within 45 degrees of its outward normal (Marrone et al. 2010,
+  # wall dummies not scanned; operators.surface_scan). Over sloping beds the analysis surface is
+  # tilted and the second row's d drops to 1.58 (cosine bed, R = 8 cm): without the scan it is
+  # flagged, gets p = 0 and drives a spurious current (1.6e-2 m/s at t = 1 s, measured).
+  scan: true
 
 # Stabilisation: every item is OFF unless the case asks for it (model only what the scene requires).
 stabilisation:

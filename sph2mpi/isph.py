@@ -18,7 +18,7 @@ from . import ppe, schemes
 from .ds import ds_velocity
 from .kernels import Kernel
 from .neighbors import build_neighbors
-from .operators import Stencil, indicators, interpolation
+from .operators import Stencil, indicators, interpolation, surface_scan
 from .ops import ops_shift, surface_normals
 from .particles import FLUID
 from .ppe import sort_rows
@@ -44,9 +44,11 @@ class StepConfig:
     nu: float
     gravity: float
     scheme: str = "proposed"
+    moments: str = "real"
     fs_threshold: float = 1.7
     fs_splash: float = 0.4
     fs_min_neighbors: int = 8
+    fs_scan: bool = True
     gamma: float = 0.0
     ops: bool = False
     ops_A: float = 2.0
@@ -157,12 +159,20 @@ class ISPH:
         pos_hat = self.analysis(P)
         with ppe.event("neighbours"):
             nl = build_neighbors(pos_hat, c.support, n_owned=n)
-        st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h)
+        if c.moments == "real":
+            xo, zo = x[:n], z[:n]
+            st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h, moment_pos=P.x, moment_map=np.column_stack(
+                (np.broadcast_to(T.s(xo, zo), (n,)), np.broadcast_to(T.alpha(xo), (n,)))))
+        else:
+            st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h)
         t_nl = perf_counter()
         with ppe.event("operators"):
             div_r, number_density = indicators(st)
             splash = fo & ((div_r < c.fs_splash) | (nl.counts < c.fs_min_neighbors))
             surface = fo & (div_r < c.fs_threshold)
+            if c.fs_scan:
+                xo, zo = x[:n], z[:n]
+                surface = splash | surface_scan(st, surface, fluid, P.x, T.s(xo, zo), T.alpha(xo))
             self.last_surface = surface
             ops = schemes.build(c.scheme, st, T, x[:n], z[:n], splash)
             shepard = _shepard(ops.interp, fluid, wo)

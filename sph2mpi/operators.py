@@ -60,6 +60,16 @@ class Stencil:
     pos : (n_total, 2) analysis-space positions.
     vol : (n_total,) analysis-space particle volumes ``V_hat``.
     kernel, h : smoothing kernel and smoothing length (analysis space).
+    moment_pos, moment_map : optional (n_total, 2) positions and (n_owned, 2) per-row factors
+        ``(s_i, a_i)`` that define the displacements of the Taylor moments of :func:`gradient1`
+        and :func:`sph2`: ``d_ij = (x_ij, s_i x_ij + a_i z_ij)`` with ``x_ij, z_ij`` differences of
+        ``moment_pos``. Default (None): ``d_ij = r_hat_ij``, the seed's analysis-space moments.
+        With real positions and ``(s_i, a_i) = (s(x_i, z_i), alpha(x_i))``, ``d_ij`` is the real
+        displacement mapped by the transform linearised at particle i (``J_i^T r_ij``, METHOD.md
+        eq. 17): the operators are exact for linear / quadratic fields of the *real* coordinates,
+        and ``d_ij = r_hat_ij + O(r^2)`` keeps the moment matrices as well conditioned as the
+        analysis ones. Derivatives are then with respect to ``(x, s_i x + a_i z)``: the chain rule
+        of eqs. 18-20 holds with ``c0 = 0``. The kernel and its gradient stay in analysis space.
     """
 
     nl: NeighborList
@@ -67,6 +77,8 @@ class Stencil:
     vol: np.ndarray
     kernel: Kernel
     h: float
+    moment_pos: np.ndarray | None = None
+    moment_map: np.ndarray | None = None
 
     def __post_init__(self):
         n = self.nl.n_total
@@ -75,6 +87,24 @@ class Stencil:
                              f"got {self.pos.shape} and {self.vol.shape}")
         object.__setattr__(self, "pos", np.ascontiguousarray(self.pos, dtype=float))
         object.__setattr__(self, "vol", np.ascontiguousarray(self.vol, dtype=float))
+        if (self.moment_pos is None) != (self.moment_map is None):
+            raise ValueError("moment_pos and moment_map go together")
+        if self.moment_pos is not None:
+            if self.moment_pos.shape != (n, 2) or self.moment_map.shape != (self.nl.n_owned, 2):
+                raise ValueError(f"moment_pos must be ({n}, 2) and moment_map ({self.nl.n_owned}, 2), "
+                                 f"got {self.moment_pos.shape} and {self.moment_map.shape}")
+            object.__setattr__(self, "moment_pos", np.ascontiguousarray(self.moment_pos, dtype=float))
+            object.__setattr__(self, "moment_map", np.ascontiguousarray(self.moment_map, dtype=float))
+
+    @property
+    def real_moments(self):
+        """True when the corrected operators take their Taylor moments from ``moment_pos``."""
+        return self.moment_pos is not None
+
+    def _moment_args(self):
+        if self.moment_pos is None:
+            return self.pos, np.column_stack((np.zeros(self.nl.n_owned), np.ones(self.nl.n_owned)))
+        return self.moment_pos, self.moment_map
 
     @property
     def shape(self):
@@ -199,7 +229,8 @@ def gradient1(st, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS, forc
     dx, dz = np.empty(st.nl.nnz), np.empty(st.nl.nnz)
     L = np.empty((n, 2, 2))
     fallback = np.empty(n, dtype=np.bool_)
-    _grad1_rows(*st._args(), float(det_min), int(min_neighbors), force, dx, dz, L, fallback)
+    _grad1_rows(*st._args(), *st._moment_args(), float(det_min), int(min_neighbors), force, dx, dz,
+                L, fallback)
     return Gradient(st.csr(dx), st.csr(dz), L, fallback)
 
 
@@ -219,7 +250,7 @@ def sph2(st, grad1, cond_max=SPH2_COND_MAX, min_neighbors=SPH2_MIN_NEIGHBORS, fo
     dxx, dzz, dxz = (np.empty(st.nl.nnz) for _ in range(3))
     cond = np.empty(n)
     fallback = np.empty(n, dtype=np.bool_)
-    _sph2_rows(*st._args(), np.ascontiguousarray(grad1.L), force, float(cond_max),
+    _sph2_rows(*st._args(), *st._moment_args(), np.ascontiguousarray(grad1.L), force, float(cond_max),
                int(min_neighbors), dxx, dzz, dxz, cond, fallback)
     return Hessian(st.csr(dxx), st.csr(dzz), st.csr(dxz), fallback, cond)
 
@@ -248,6 +279,33 @@ def indicators(st):
     d, nd = np.empty(n), np.empty(n)
     _indicator_rows(*st._args(), d, nd)
     return d, nd
+
+
+def surface_scan(st, candidates, fluid, real_pos, s, alpha, cone=np.pi / 4):
+    """Confirm free-surface candidates by a scan for fluid above them, in real space.
+
+    The umbrella test of Marrone et al. (2010) (METHOD.md §6.2, optional refinement), made
+    independent of the transform: with the outward normal ``n_i = -grad C / |grad C|``, where
+    ``grad_hat C = sum_j V_j grad_hat w_ij`` (all neighbours) is mapped to real space by eq. 18
+    (``s``, ``alpha`` per owned row), candidate ``i`` is *not* a free-surface particle if some
+    fluid neighbour ``j`` with ``|r_hat_ij| < sqrt(2) h`` lies within ``cone`` (45 deg) of
+    ``n_i`` seen from ``i`` in real space (``e_ij . n_i > cos(cone)``, ``e_ij`` the real unit
+    vector). Wall dummies are not scanned: above a side wall's last fluid particle they would
+    hide it (METHOD.md §6.2). Over a sloping bed the analysis-space surface is tilted and the
+    second fluid row's ``div r_hat`` drops to the threshold (1.58 over a 1:1 cosine slope); the
+    particle right above it in real space confirms it as interior.
+
+    Returns the bool mask of confirmed candidates (owned rows).
+    """
+    n = st.nl.n_owned
+    cand = np.ascontiguousarray(candidates, dtype=np.bool_)
+    out = np.zeros(n, dtype=np.bool_)
+    _scan_rows(*st._args(), np.ascontiguousarray(fluid, dtype=np.bool_),
+               np.ascontiguousarray(real_pos, dtype=float),
+               np.ascontiguousarray(np.broadcast_to(s, (n,)), dtype=float),
+               np.ascontiguousarray(np.broadcast_to(alpha, (n,)), dtype=float),
+               cand, float(np.cos(cone)), float(np.sqrt(2.0) * st.h), out)
+    return out
 
 
 def _force_mask(force_fallback, n):
@@ -336,8 +394,48 @@ def _indicator_rows(kid, h, indptr, indices, diag, pos, vol, d, nd):
 
 
 @njit(cache=True)
-def _grad1_rows(kid, h, indptr, indices, diag, pos, vol, det_min, min_nb, force, out_x, out_z,
-                L, fb):
+def _scan_rows(kid, h, indptr, indices, diag, pos, vol, fluid, rpos, s, alpha, cand, cmin, rnear,
+               out):
+    for i in range(indptr.shape[0] - 1):
+        if not cand[i]:
+            continue
+        cx = 0.0
+        cz = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j == i:
+                continue
+            rx, rz, r, w, f = _pair(kid, h, pos, i, j)
+            cx += vol[j] * f * rx        # grad_hat C = sum V grad w = sum V F r_ij
+            cz += vol[j] * f * rz
+        nx = -(cx + s[i] * cz)           # -grad C in real space (eq. 18): out of the fluid
+        nz = -alpha[i] * cz
+        nn = np.sqrt(nx * nx + nz * nz)
+        if not nn > 0.0:
+            out[i] = True
+            continue
+        nx /= nn
+        nz /= nn
+        covered = False
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j == i or not fluid[j]:
+                continue
+            rx, rz, r, w, f = _pair(kid, h, pos, i, j)
+            if r >= rnear:
+                continue
+            ex = rpos[j, 0] - rpos[i, 0]
+            ez = rpos[j, 1] - rpos[i, 1]
+            er = np.sqrt(ex * ex + ez * ez)
+            if er > 0.0 and ex * nx + ez * nz > cmin * er:
+                covered = True
+                break
+        out[i] = not covered
+
+
+@njit(cache=True)
+def _grad1_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, det_min, min_nb, force,
+                out_x, out_z, L, fb):
     for i in range(indptr.shape[0] - 1):
         b00 = 0.0
         b01 = 0.0
@@ -350,10 +448,13 @@ def _grad1_rows(kid, h, indptr, indices, diag, pos, vol, det_min, min_nb, force,
             rx, rz, r, w, f = _pair(kid, h, pos, i, j)
             gx = vol[j] * f * rx
             gz = vol[j] * f * rz
-            b00 += gx * rx
-            b01 += gx * rz
-            b10 += gz * rx
-            b11 += gz * rz
+            # moment displacement d_ij (= r_hat_ij for analysis moments)
+            mx = mpos[j, 0] - mpos[i, 0]
+            mz = mmap[i, 0] * mx + mmap[i, 1] * (mpos[j, 1] - mpos[i, 1])
+            b00 += gx * mx
+            b01 += gx * mz
+            b10 += gz * mx
+            b11 += gz * mz
         det = b00 * b11 - b01 * b10
         nnb = indptr[i + 1] - indptr[i] - 1
         if force[i] or nnb < min_nb or not det >= det_min:
@@ -424,7 +525,7 @@ def _er_rows(kid, h, indptr, indices, diag, pos, vol, out_xx, out_zz, out_xz):
 
 
 @njit(cache=True)
-def _sph2_rows(kid, h, indptr, indices, diag, pos, vol, L, force, cond_max, min_nb,
+def _sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, cond_max, min_nb,
                out_xx, out_zz, out_xz, cond, fb):
     M = np.empty((3, 3))
     Mi = np.empty((3, 3))
@@ -457,6 +558,10 @@ def _sph2_rows(kid, h, indptr, indices, diag, pos, vol, L, force, cond_max, min_
             gz = f * rz
             tx = l00 * gx + l01 * gz
             tz = l10 * gx + l11 * gz
+            # Taylor moments with the displacement d_ij (= r_hat_ij for analysis moments);
+            # kappa keeps the analysis distance, so constant alpha gives the analysis operator
+            rx = mpos[j, 0] - mpos[i, 0]
+            rz = mmap[i, 0] * rx + mmap[i, 1] * (mpos[j, 1] - mpos[i, 1])
             RX[k] = rx
             RZ[k] = rz
             TX[k] = tx

@@ -14,6 +14,13 @@ The choice changes only which operators are built. All of them are analysis-spac
   ``t_i = [1, alpha_i^2 + s_i^2, 2 s_i]`` acting on ``[phi_XX, phi_ZZ, phi_XZ]`` (eqs. 19-21;
   METHOD.md writes the mixed weight ``s`` against ``2 phi_XZ``, the same thing);
 * gradient ``(G_X + s G_Z, alpha G_Z)`` (eq. 18); divergence ``u_X + s u_Z + alpha w_Z`` (§3.3).
+
+With real moments (``Stencil.real_moments``, case key ``moments: real``) eq. 10 and SPH(2) take
+their Taylor moments from the real displacements mapped by the transform linearised at each row,
+``d_ij = (x_ij, s_i x_ij + alpha_i z_ij)``: they are exact for real-space polynomials, and the
+chain rule above holds with ``c0 = 0`` (the curvature of the map is already in ``d_ij``). Rows
+whose second derivatives fell back to Espanol-Revenga (analysis space) keep ``c0``. For constant
+alpha and beta = 0 (ellipsoidal particles) the two choices are the same operator.
 """
 
 from dataclasses import dataclass
@@ -78,8 +85,11 @@ def build(scheme, st, transform, x, z, splash=None):
         hess = op.espanol_revenga(st)
         press = op.sum_gradient(st)
     alpha = transform.alpha(x)
-    s = transform.s(x, z)
-    c0 = transform.c0(x, z)
+    s = np.broadcast_to(transform.s(x, z), alpha.shape)
+    c0 = np.broadcast_to(transform.c0(x, z), alpha.shape)
+    if st.real_moments and press is g1:
+        # proposed: SPH(2) rows already hold the map's curvature; E&R fallback rows do not
+        c0 = np.where(hess.fallback, c0, 0.0)
     row = np.repeat(np.arange(st.nl.n_owned), np.diff(st.nl.indptr))
     lap = st.csr(hess.xx.data + (alpha * alpha + s * s)[row] * hess.zz.data
                  + (2.0 * s)[row] * hess.xz.data + c0[row] * g1.z.data)
