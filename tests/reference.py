@@ -60,21 +60,33 @@ def laplacian0(nl, pos, vol, kernel, h):
     return _difference_matrix(n, m, i, j, wts)
 
 
-def correction_matrices(nl, pos, vol, kernel, h, det_min=0.1, min_neighbors=6):
-    """``L_i = B_i^-1`` with ``B_i = sum_j V_j grad w_ij r_ij^T`` (eq. 10), batched; fallback L = I."""
+def moment_displacements(nl, pos, moments):
+    """``d_ij``: ``r_hat_ij``, or with ``moments = (mpos, mmap)`` the mapped real displacement
+    ``(x_ij, s_i x_ij + a_i z_ij)`` (``Stencil.moment_pos`` / ``moment_map``)."""
+    i, j = nl.pairs()
+    if moments is None:
+        return pos[j] - pos[i]
+    mpos, mmap = moments
+    e = mpos[j] - mpos[i]
+    return np.column_stack((e[:, 0], mmap[i, 0] * e[:, 0] + mmap[i, 1] * e[:, 1]))
+
+
+def correction_matrices(nl, pos, vol, kernel, h, det_min=0.1, min_neighbors=6, moments=None):
+    """``L_i = B_i^-1`` with ``B_i = sum_j V_j grad w_ij d_ij^T`` (eq. 10), batched; fallback L = I."""
     n = nl.n_owned
     i, j, rij, r, gradw = pair_geometry(nl, pos, kernel, h)
+    d = moment_displacements(nl, pos, moments)
     B = np.zeros((n, 2, 2))
-    np.add.at(B, i, vol[j, None, None] * gradw[:, :, None] * rij[:, None, :])
+    np.add.at(B, i, vol[j, None, None] * gradw[:, :, None] * d[:, None, :])
     det = np.linalg.det(B)
     bad = (nl.counts < min_neighbors) | ~(det >= det_min)
     B[bad] = np.eye(2)
     return np.linalg.inv(B), bad
 
 
-def gradient1(nl, pos, vol, kernel, h):
+def gradient1(nl, pos, vol, kernel, h, moments=None):
     n, m = nl.n_owned, nl.n_total
-    L, bad = correction_matrices(nl, pos, vol, kernel, h)
+    L, bad = correction_matrices(nl, pos, vol, kernel, h, moments=moments)
     i, j, rij, r, gradw = pair_geometry(nl, pos, kernel, h)
     tg = np.einsum("pab,pb->pa", L[i], gradw) * vol[j, None]
     return _difference_matrix(n, m, i, j, tg[:, 0]), _difference_matrix(n, m, i, j, tg[:, 1]), bad
@@ -91,12 +103,14 @@ def espanol_revenga(nl, pos, vol, kernel, h):
             _difference_matrix(n, m, i, j, vf * 4 * e[:, 0] * e[:, 1]))
 
 
-def sph2(nl, pos, vol, kernel, h, cond_max=1e3, min_neighbors=8):
-    """SPH(2) (eqs. 11-15) via its linear form; fallback rows take the E&R weights (eq. 22)."""
+def sph2(nl, pos, vol, kernel, h, cond_max=1e3, min_neighbors=8, moments=None):
+    """SPH(2) (eqs. 11-15) via its linear form; fallback rows take the E&R weights (eq. 22).
+    With ``moments`` the Taylor moments use ``d_ij`` (kappa keeps the analysis distance)."""
     n, m = nl.n_owned, nl.n_total
-    L, _ = correction_matrices(nl, pos, vol, kernel, h)
+    L, _ = correction_matrices(nl, pos, vol, kernel, h, moments=moments)
     i, j, rij, r, gradw = pair_geometry(nl, pos, kernel, h)
     tg = np.einsum("pab,pb->pa", L[i], gradw)                      # corrected kernel gradient
+    rij = moment_displacements(nl, pos, moments)
     q = np.column_stack((rij[:, 0] ** 2, rij[:, 1] ** 2, rij[:, 0] * rij[:, 1]))
     mom = np.zeros((n, 3, 2))                                       # sum_k V_k a_ik b_ik Lgrad w_ik
     np.add.at(mom, i, vol[j, None, None] * q[:, :, None] * tg[:, None, :])
@@ -118,3 +132,19 @@ def sph2(nl, pos, vol, kernel, h, cond_max=1e3, min_neighbors=8):
     for a, b in zip(out, er):
         a[bad] = b[bad]
     return out[0], out[1], out[2], bad, cond
+
+
+def surface_scan(nl, pos, vol, kernel, h, candidates, fluid, real_pos, s, alpha, cone=np.pi / 4):
+    """Umbrella scan of free-surface candidates in real space (``operators.surface_scan``)."""
+    n = nl.n_owned
+    i, j, rij, r, gradw = pair_geometry(nl, pos, kernel, h)
+    gC = np.zeros((n, 2))
+    np.add.at(gC, i, vol[j, None] * gradw)
+    nrm = -np.column_stack((gC[:, 0] + s * gC[:, 1], alpha * gC[:, 1]))
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    e = real_pos[j] - real_pos[i]
+    e /= np.linalg.norm(e, axis=1)[:, None]
+    hit = fluid[j] & (r < np.sqrt(2.0) * h) & (np.sum(e * nrm[i], axis=1) > np.cos(cone))
+    covered = np.zeros(n, dtype=bool)
+    covered[i[hit]] = True
+    return np.asarray(candidates, dtype=bool) & ~covered

@@ -65,6 +65,29 @@ def test_ellipsoidal_tank_at_rest(tmp_path, alpha, gamma, stabilised, vmax):
     assert e_off < 1e-3 and summary.max_speed < vmax, (e_off, summary.max_speed)
 
 
+def cosine_tank(tmp_path, R, **over):
+    with open("cases/hydrostatic_cosine_bottom.yaml") as f:
+        case = yaml.safe_load(f)
+    case["output"]["directory"] = str(tmp_path)
+    case["transform"]["bottom"]["R"] = R
+    case.update(over)
+    return load_case(case)
+
+
+def test_cosine_bed_at_rest_with_real_moments_and_surface_scan(tmp_path):
+    """Bottom-fitted particles over the steepest extended bed (R = 8 cm, slope 1.0), shipped
+    settings, 0.25 s (500 steps): offset-free error < 1e-4 and max |v| < 1e-4 m/s (measured
+    2.4e-5 / 2.0e-5). With the seed's settings (analysis moments, threshold only) the same run
+    has a spurious current (measured: offset-free 2.3e-2, 4.2e-2 m/s)."""
+    sim = cosine_tank(tmp_path, 0.08)
+    summary = sim.run(end=0.25, write=False, quiet=True)
+    e, e_off = errors(sim)
+    assert e_off < 1e-4 and summary.max_speed < 1e-4, (e_off, summary.max_speed)
+    seed = cosine_tank(tmp_path, 0.08, moments="analysis", free_surface={"scan": False})
+    summary = seed.run(end=0.25, write=False, quiet=True)
+    assert errors(seed)[1] > 1e-3 and summary.max_speed > 1e-3, (errors(seed), summary.max_speed)
+
+
 def test_conventional_scheme_is_worse_on_the_same_tank(tmp_path):
     """Same tank, seed Table 1 conventional operators: the sum-form gradient and E&R are not
     exact for the hydrostatic field, so the pressure error and the spurious velocity are larger."""

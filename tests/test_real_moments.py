@@ -90,3 +90,60 @@ def test_moment_arguments_checked():
     with pytest.raises(ValueError, match="moment_map"):
         op.Stencil(st.nl, st.pos, st.vol, st.kernel, st.h, moment_pos=st.pos,
                    moment_map=np.ones((3, 2)))
+
+
+def test_numba_rows_match_numpy_reference_with_real_moments():
+    """Real-moment eq. 10 / SPH(2) rows and the surface scan against tests/reference.py."""
+    import reference as ref
+    transform, stretch = CURVED["bottom_fitted_ellipsoidal"]
+    st, x, z, _ = particles(transform, stretch, n=16, jitter=0.2)
+    args = (st.nl, st.pos, st.vol, st.kernel, st.h)
+    mom = (st.moment_pos, st.moment_map)
+    g1 = op.gradient1(st)
+    gx, gz, bad = ref.gradient1(*args, moments=mom)
+    h2 = op.sph2(st, g1)
+    rxx, rzz, rxz, bad2, _ = ref.sph2(*args, moments=mom)
+    for mine, theirs in ((g1.x, gx), (g1.z, gz), (h2.xx, rxx), (h2.zz, rzz), (h2.xz, rxz)):
+        assert np.abs(mine.toarray() - theirs).max() <= 1e-11 * np.abs(theirs).max()
+    np.testing.assert_array_equal(g1.fallback, bad)
+    np.testing.assert_array_equal(h2.fallback, bad2)
+    rng = np.random.default_rng(0)
+    cand = rng.random(len(x)) < 0.5
+    fluid = rng.random(len(x)) < 0.8
+    s, a = st.moment_map[:, 0], st.moment_map[:, 1]
+    mine = op.surface_scan(st, cand, fluid, st.moment_pos, s, a)
+    theirs = ref.surface_scan(*args, cand, fluid, st.moment_pos, s, a)
+    np.testing.assert_array_equal(mine, theirs)
+    assert 0 < mine.sum() < cand.sum()
+
+
+@pytest.mark.parametrize("R", [0.0, 0.05, 0.08])
+def test_surface_scan_keeps_exactly_the_top_row_over_a_cosine_bed(R):
+    """Still water over h = R cos(2 pi x / 0.5 m), bottom-fitted particles as the scene builds
+    them: div r_hat < 1.7 also flags second-row particles where the analysis surface is steep
+    (1.58 at R = 8 cm), and the corner particle beside each side wall sits at 1.50-1.54 (the
+    reason for 1.7, not Lee et al.'s 1.5). After the scan exactly the top row is left."""
+    from sph2mpi.neighbors import build_neighbors
+    from sph2mpi.particles import FLUID
+    from sph2mpi.scene import Region, build_scene
+    from sph2mpi.kernels import get_kernel
+    transform = make_transform("bottom_fitted", bottom={"kind": "cosine", "R": R, "Lx": 0.5}) \
+        if R else make_transform("identity")
+    dx = 0.01
+    P = build_scene(transform, 0.0, 0.5, 0.4, dx, 3, [Region(0.0, 0.5, 0.25, (0.0, 0.0))])
+    k = get_kernel("wendland_c2")
+    h = k.smoothing_length(dx)
+    x, z = P.x[:, 0], P.x[:, 1]
+    pos = np.column_stack((x, transform.to_analysis(x, z)))
+    st = op.Stencil(build_neighbors(pos, k.support_radius(h)), pos, P.vol, k, h)
+    d, _ = op.indicators(st)
+    fluid = P.kind == FLUID
+    top = fluid & (z > 0.25 - dx)
+    assert top.sum() == 50
+    cand = fluid & (d < 1.7)
+    scan = op.surface_scan(st, cand, fluid, P.x, transform.s(x, z), transform.alpha(x))
+    np.testing.assert_array_equal(scan, top)
+    corner = top & ((x < dx) | (x > 0.5 - dx))
+    assert np.all(d[corner] > 1.45)              # 1.5 would miss (some of) them
+    if R == 0.08:
+        assert (cand & ~top).sum() > 10          # the misflagged second-row particles
