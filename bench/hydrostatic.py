@@ -62,13 +62,14 @@ def one(case_name, scheme, end, outdir, overrides=None, tag=""):
                       "failure": failure, "h5": str(c.output_dir / (c.name + ".h5"))}))
 
 
-def run_jobs(jobs, end, runs_dir, n_jobs, fresh=False):
+def run_jobs(jobs, end, runs_dir, n_jobs, fresh=False, cached_only=False):
     """Run ``(case, scheme, overrides or None, tag)`` jobs, ``n_jobs`` processes at a time; a
     run that dies is reported with its exit code and stderr tail and kept as a failed row.
 
     Every finished run is appended at once to ``runs_dir/results.jsonl``; a later call with the
     same job and ``end`` takes it from there instead of running it again (unless ``fresh``), so
-    a sweep of hours that was interrupted continues where it stopped."""
+    a sweep of hours that was interrupted continues where it stopped. ``cached_only`` runs
+    nothing and returns what the cache holds (a report on a sweep still running)."""
     os.makedirs(runs_dir, exist_ok=True)
     cache_path = os.path.join(runs_dir, "results.jsonl")
     cache = {}
@@ -88,7 +89,7 @@ def run_jobs(jobs, end, runs_dir, n_jobs, fresh=False):
         if k in cache:
             results[n] = cache[k]
             print(f"cached: {job[0]}{job[3]} {job[1]}", flush=True)
-        else:
+        elif not cached_only:
             todo.append((n, job))
     while todo or running:
         while todo and len(running) < n_jobs:

@@ -3,6 +3,7 @@
     ./run bench paper_hydrostatics                     # the paper's ranges, t = 10 s (hours)
     ./run bench paper_hydrostatics --extended          # plus alpha 0.25, 3, 3.5, 4 and R 6-8 cm
     ./run bench paper_hydrostatics --end 0.5 --alphas 1 2.5 --radii 0.01 0.05   # a quick look
+    ./run bench paper_hydrostatics --extended --report # CSV + plots from the runs finished so far
 
 Ellipsoidal particles in the hydrostatic tank (alpha 0.5 ... 2.5 in steps of 0.25) and
 bottom-fitted particles over h = R cos(2 pi x / 0.5 m) (R = 1 ... 5 cm); each point is the
@@ -72,33 +73,104 @@ def parameter(r):
     return ("alpha", tr["alpha"]) if tr.get("kind") == "ellipsoidal" else ("R", tr["bottom"]["R"])
 
 
+STYLE = {("proposed", "improved"): ("C0", "-", "o"), ("proposed", "seed"): ("C0", "--", "s"),
+         ("conventional", "improved"): ("C1", "-", "o"), ("conventional", "seed"): ("C1", "--", "s")}
+
+
+def status(r):
+    if r.get("failure"):
+        return f"unstable at t = {r['t']:.3g} s"
+    return "stable"
+
+
 def plot(results, path, end):
+    """Stability map and errors: columns alpha / R, rows offset-free / plain e_L2 (seed eq. 27);
+    one line per scheme x settings; an unstable point is a cross at the top labelled with the
+    time it stopped."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, name, unit in ((axes[0], "alpha", ""), (axes[1], "R", " [cm]")):
-        for scheme, colour in (("proposed", "C0"), ("conventional", "C1")):
-            rows = sorted((r for r in results if r["scheme"] == scheme and parameter(r)[0] == name),
-                          key=lambda r: parameter(r)[1])
-            xs = [parameter(r)[1] * (100 if name == "R" else 1) for r in rows]
-            for key, style, label in (("e_L2", "o-", "e_L2"), ("e_L2_offset_free", "s--", "offset-free")):
-                ok = [(x, r[key]) for x, r in zip(xs, rows) if not r.get("failure") and key in r]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex="col")
+    for col, (name, unit) in enumerate((("alpha", ""), ("R", " [cm]"))):
+        for row, key in enumerate(("e_L2_offset_free", "e_L2")):
+            ax = axes[row, col]
+            for (scheme, var), (colour, ls, mk) in STYLE.items():
+                rows = sorted((r for r in results if r["scheme"] == scheme and variant(r) == var
+                               and parameter(r)[0] == name), key=lambda r: parameter(r)[1])
+                xs = [parameter(r)[1] * (100 if name == "R" else 1) for r in rows]
+                ok = [(x, r[key]) for x, r in zip(xs, rows) if not r.get("failure")]
                 if ok:
-                    ax.semilogy(*zip(*ok), style, color=colour, label=f"{scheme}, {label}", ms=4)
-            for x, r in zip(xs, rows):
-                if r.get("failure"):
-                    ax.axvline(x, color=colour, alpha=0.3, lw=4)
-                    ax.annotate(f"unstable\nt={r['t']:.2g}s", (x, 0.5), xycoords=("data", "axes fraction"),
-                                fontsize=7, color=colour, ha="center")
-        ax.set_xlabel(name + unit)
-        ax.set_ylabel("relative L2 pressure error (seed eq. 27)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    axes[0].set_title(f"ellipsoidal particles, hydrostatic tank, t = {end:g} s", fontsize=9)
-    axes[1].set_title(f"bottom-fitted, cosine bed Lx = 50 cm, t = {end:g} s", fontsize=9)
+                    ax.semilogy(*zip(*ok), ls, marker=mk, color=colour, ms=4,
+                                label=f"{scheme}, {var} settings")
+                for x, r in zip(xs, rows):
+                    if r.get("failure"):
+                        ax.plot([x], [0.93], "x", color=colour, ms=9, mew=2,
+                                transform=ax.get_xaxis_transform())
+                        ax.annotate(f"unstable\nt={r['t']:.2g}s", (x, 0.80 if var == "seed" else 0.68),
+                                    xycoords=("data", "axes fraction"), fontsize=6.5, color=colour,
+                                    ha="center")
+            ax.axhline(0.02, color="k", lw=0.8, ls=":")
+            ax.set_ylabel(("offset-free " if row == 0 else "") + "relative L2 pressure error")
+            ax.grid(alpha=0.3, which="both")
+            if row == 1:
+                ax.set_xlabel(name + unit)
+            if row == 0 and col == 0:
+                ax.legend(fontsize=7, loc="lower left")
+    axes[0, 0].set_title(f"ellipsoidal particles, hydrostatic tank, t = {end:g} s", fontsize=9)
+    axes[0, 1].set_title(f"bottom-fitted, cosine bed Lx = 50 cm, t = {end:g} s", fontsize=9)
+    fig.suptitle("seed settings: analysis moments, div r < 1.7;  improved: real moments + surface scan"
+                 "  (dotted: the 2 % goal)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_fields(results, path):
+    """The paper's Figs. 2-4 / 6-8 for alpha = 2.5 and R = 5 cm: the offset-free pressure error
+    p - rho g (eta0 - dx/(2 alpha) - z) on the particles at the end of each run, per scheme and
+    settings, and the pressure-vs-depth scatter against the exact line."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from sph2mpi.output import read_frames
+    picks = [("alpha", 2.5), ("R", 0.05)]
+    panels = [("conventional", "seed"), ("proposed", "seed"), ("proposed", "improved")]
+    fig, axes = plt.subplots(2, 4, figsize=(16, 6.5), gridspec_kw={"width_ratios": [1, 1, 1, 0.8]})
+    for row, (name, value) in enumerate(picks):
+        found = {(r["scheme"], variant(r)): r for r in results
+                 if parameter(r) == (name, value) and r.get("h5") and os.path.exists(r["h5"])}
+        for col, key in enumerate(panels):
+            ax = axes[row, col]
+            r = found.get(key)
+            if r is None:
+                ax.set_axis_off()
+                ax.set_title(f"{key[0]}, {key[1]}: not run", fontsize=8)
+                continue
+            fr = read_frames(r["h5"])[-1]
+            f = fr["kind"] == 0
+            x, z, p = fr["position"][f, 0], fr["position"][f, 1], fr["pressure"][f]
+            alpha = value if name == "alpha" else 1.0
+            err = p - 1000 * 9.81 * (0.25 - 0.01 / (2 * alpha) - z)
+            lim = max(np.percentile(np.abs(err), 99), 1e-3)
+            sc = ax.scatter(x, z, c=err, s=3 if name == "alpha" else 8, cmap="RdBu_r", vmin=-lim, vmax=lim)
+            fig.colorbar(sc, ax=ax, fraction=0.05, pad=0.02, label="p error [Pa]")
+            ax.set_title(f"{name} = {value * (100 if name == 'R' else 1):g}{' cm' if name == 'R' else ''}: "
+                         f"{key[0]}, {key[1]} (t = {fr['time']:.3g} s)\n"
+                         f"offset-free e_L2 = {r['e_L2_offset_free']:.2e}, max|v| = {r['max_speed']:.1e} m/s",
+                         fontsize=7.5)
+            ax.set_aspect("equal")
+            ax.set_xlabel("x [m]")
+            ax.set_ylabel("z [m]")
+            axes[row, 3].plot(p / 1e3, z, ".", ms=1.5, label=f"{key[0]}, {key[1]}")
+        zz = np.linspace(0.0, 0.3, 2)
+        axes[row, 3].plot(9.81 * (0.25 - zz), zz, "k-", lw=0.8, label="rho g (eta0 - z)")
+        axes[row, 3].set_xlabel("p [kPa]")
+        axes[row, 3].set_ylabel("z [m]")
+        axes[row, 3].legend(fontsize=6.5)
+        axes[row, 3].set_xlim(left=-0.1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
@@ -113,23 +185,28 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--fresh", action="store_true",
                     help="run every point again instead of reusing runs/.../results.jsonl")
+    ap.add_argument("--report", action="store_true",
+                    help="run nothing: write the CSV and plots from the runs finished so far")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "paper_hydrostatics.csv"))
     args = ap.parse_args(argv)
     alphas = sorted(set(args.alphas + (EXTRA_ALPHAS if args.extended else [])))
     radii = sorted(set(args.radii + (EXTRA_RADII if args.extended else [])))
     runs_dir = os.path.join(hydrostatic.ROOT, "runs", "bench_paper_hydrostatics")
-    results = hydrostatic.run_jobs(jobs(alphas, radii, args.schemes, args.variants), args.end, runs_dir, args.jobs,
-                                   fresh=args.fresh)
+    results = hydrostatic.run_jobs(jobs(alphas, radii, args.schemes, args.variants), args.end,
+                                   runs_dir, args.jobs, fresh=args.fresh, cached_only=args.report)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    keys = ["study", "value", "scheme", "t", "steps", "particles", "e_L2", "e_L2_offset_free",
-            "max_speed", "wall_s", "failure"]
+    keys = ["study", "value", "scheme", "settings", "status", "t", "steps", "particles", "e_L2",
+            "e_L2_offset_free", "max_speed", "wall_s", "failure"]
     with open(args.out, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         for r in results:
             study, value = parameter(r)
-            w.writerow({**r, "study": study, "value": value})
-    plot(results, os.path.splitext(args.out)[0] + ".png", args.end)
+            w.writerow({**r, "study": study, "value": value, "settings": variant(r),
+                        "status": status(r)})
+    base = os.path.splitext(args.out)[0]
+    plot(results, base + ".png", args.end)
+    plot_fields(results, base + "_fields.png")
     print(f"wrote {args.out}")
     return 0
 
