@@ -44,13 +44,13 @@ def one(case_name, scheme, end, outdir, overrides=None, tag=""):
     case["output"]["directory"] = outdir
     case["output"]["interval"] = max(end / 20, 1e-3)
     sim = load_case(case)
-    t0 = time.perf_counter()
-    failure = ""
+    t0, c0 = time.perf_counter(), time.process_time()
+    failure, ksp = "", float("nan")
     try:
-        sim.run(end=end, quiet=True)
+        ksp = sim.run(end=end, quiet=True).ksp_iterations_mean
     except (UnstableRun, PPEError) as exc:
         failure = str(exc)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     c = sim.case
     e, e_off = diagnostics.hydrostatic_error(sim.particles, sim.transform, c.physics.rho,
                                              c.physics.gravity, c.fluid[0].level, sim.dx)
@@ -59,6 +59,7 @@ def one(case_name, scheme, end, outdir, overrides=None, tag=""):
                       "scheme": scheme, "t": sim.t, "steps": sim.step_no,
                       "particles": sim.particles.n, "e_L2": e, "e_L2_offset_free": e_off,
                       "max_speed": diagnostics.max_speed(sim.particles), "wall_s": wall,
+                      "ksp_iterations_mean": ksp, "cpu_s": cpu,
                       "failure": failure, "h5": str(c.output_dir / (c.name + ".h5"))}))
 
 
