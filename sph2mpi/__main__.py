@@ -1,10 +1,14 @@
-"""Command line: ``python -m sph2mpi case.yaml [--quiet] [--end T] [PETSc options]``.
+"""Command line: ``python -m sph2mpi case.yaml [--quiet] [--end T] [--restart RUN.h5] [PETSc options]``.
 
 Everything after the case file that starts with a single ``-`` goes to PETSc's options database
 (with its value, if the next word is not an option), so ``-ppe_ksp_type bcgs``, ``-ppe_ksp_monitor``
 and ``-log_view`` work as PETSc users expect. The case's ``solver:`` block sets defaults under the
 prefix ``ppe_``; the command line wins. Options nothing has used (a misspelled
 ``-ppe_ksp_tpye``) are reported as a warning when the run ends.
+
+``--restart RUN.h5`` continues from the last complete frame of a run file (written by a run of the
+same case, killed or finished; any rank count): into the same files if it is this case's own run
+file, else into the case's files afresh.
 
 Exit codes: 0 done; 2 bad input (one line naming the key, the value and what is allowed);
 3 the run went unstable or the pressure solve failed (the message says where and when; every frame
@@ -16,7 +20,8 @@ import sys
 
 from . import __version__
 
-USAGE = """usage: python -m sph2mpi CASE.yaml [--quiet] [--end T] [--steps N] [PETSc options]
+USAGE = """usage: python -m sph2mpi CASE.yaml [--quiet] [--end T] [--steps N] [--restart RUN.h5]
+                          [PETSc options]
        python -m sph2mpi --print-default-case | --version | --help
 
 Runs the ISPH case CASE.yaml. PETSc options (single dash) configure the pressure solve, e.g.
@@ -24,6 +29,8 @@ Runs the ISPH case CASE.yaml. PETSc options (single dash) configure the pressure
   --quiet        no progress line
   --end T        stop at simulated time T instead of the case's time.end
   --steps N      stop after N steps
+  --quick        run the case's coarse, short 'quick:' variant
+  --restart RUN.h5  continue from the last complete frame of RUN.h5 (a run of this case)
 """
 
 
@@ -34,13 +41,20 @@ class UsageError(Exception):
 def split_argv(argv):
     """``(case_path, our_options, petsc_argv)`` from the words after the program name."""
     case = None
-    ours = {"quiet": False, "end": None, "steps": None}
+    ours = {"quiet": False, "end": None, "steps": None, "restart": None, "quick": False}
     petsc = []
     i = 0
     while i < len(argv):
         a = argv[i]
         if a in ("--quiet", "-q"):
             ours["quiet"] = True
+        elif a == "--quick":
+            ours["quick"] = True
+        elif a == "--restart":
+            if i + 1 >= len(argv):
+                raise UsageError("--restart needs a run file (runs/NAME/NAME.h5)")
+            ours["restart"] = argv[i + 1]
+            i += 1
         elif a in ("--end", "--steps"):
             if i + 1 >= len(argv):
                 raise UsageError(f"{a} needs a value")
@@ -107,7 +121,9 @@ def main(argv=None):
     root = world_rank() == 0
     started = False
     try:
-        sim = load_case(case_path)
+        sim = load_case(case_path, quick=ours["quick"])
+        if ours["restart"] is not None:
+            sim.restart(ours["restart"])
         started = True
         summary = sim.run(end=ours["end"], max_steps=ours["steps"], quiet=ours["quiet"])
     except (CaseError, SolverOptionsError) as exc:      # raised alike on every rank

@@ -43,7 +43,7 @@ from .transforms import TRANSFORMS, Transform, make_transform
 __all__ = [
     "CaseError", "DEFAULT_CASE_TEXT", "load_yaml", "parse_case", "Case", "Domain", "Resolution",
     "TransformSpec", "BottomSpec", "FluidRegion", "Physics", "FreeSurface", "Stabilisation", "OPS", "DS",
-    "XSPH", "Time", "Output", "Gauge", "SCHEMES", "OUTPUT_FIELDS",
+    "XSPH", "Time", "Output", "Gauge", "Probe", "SCHEMES", "OUTPUT_FIELDS",
 ]
 
 #: the operator sets of METHOD.md §2.6 (seed Table 1)
@@ -577,6 +577,15 @@ class Gauge(_Node):
 
 
 @dataclass(frozen=True)
+class Probe(_Node):
+    """Pressure probe at the real point ``(x, z)`` [m] (Shepard kernel interpolation)."""
+
+    name: str = _f(MISSING, _Str(pattern=r"[A-Za-z0-9_][A-Za-z0-9_.+-]*", what="probe name"))
+    x: float = _f(MISSING, _Real())
+    z: float = _f(MISSING, _Real())
+
+
+@dataclass(frozen=True)
 class Parallel(_Node):
     """Slab load balance under MPI (issue 4)."""
 
@@ -593,17 +602,21 @@ class Output(_Node):
     fields: tuple[str, ...] = _f(("position", "velocity", "pressure", "kind", "id"),
                                  _StrList(OUTPUT_FIELDS, "output field"))
     gauges: tuple[Gauge, ...] = _f((), _Items(Gauge))
+    probes: tuple[Probe, ...] = _f((), _Items(Probe))
     gauge_interval: float | None = _f(None, _Real(gt=0, optional=True))
     progress_interval: float = _f(1.0, _Real(ge=0))
 
     def _check(self, path):
-        names = [g.name for g in self.gauges]
-        for i, name in enumerate(names):
+        items = [("gauges", i, g.name) for i, g in enumerate(self.gauges)] + \
+                [("probes", i, p.name) for i, p in enumerate(self.probes)]
+        names = [name for _, _, name in items]
+        for k, (key, i, name) in enumerate(items):
             if name == "time":
-                _fail(f"{_join(path, 'gauges')}[{i}].name", "'time' is reserved for the time column",
+                _fail(f"{_join(path, key)}[{i}].name", "'time' is reserved for the time column",
                       got=name)
-            if name in names[:i]:
-                _fail(f"{_join(path, 'gauges')}[{i}].name", "duplicate gauge name", got=name)
+            if name in names[:k]:
+                _fail(f"{_join(path, key)}[{i}].name",
+                      "duplicate name (gauges and probes share the gauge CSV)", got=name)
 
 
 _DEFAULT_SOLVER = {"ksp_type": "gmres", "ksp_rtol": "1e-08", "ksp_max_it": "500", "pc_type": "hypre",
@@ -689,6 +702,13 @@ class Case(_Node):
             if not d.x_min < gauge.x < d.x_max:
                 _fail(f"output.gauges[{i}].x", "gauge outside the domain", got=gauge.x,
                       allowed=f"{d.x_min:g} < x < {d.x_max:g}")
+        for i, probe in enumerate(self.output.probes):
+            if not d.x_min <= probe.x <= d.x_max:
+                _fail(f"output.probes[{i}].x", "probe outside the domain", got=probe.x,
+                      allowed=f"{d.x_min:g} <= x <= {d.x_max:g} (a wall sensor sits at the wall)")
+            if not bed.h(np.array([probe.x]))[0] <= probe.z <= d.z_top:
+                _fail(f"output.probes[{i}].z", "probe below the bed or above domain.z_top",
+                      got=probe.z, allowed=f"bed {bed.h(np.array([probe.x]))[0]:g} <= z <= {d.z_top:g}")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -783,7 +803,7 @@ def _merge(default: Any, user: Any, path: str = "") -> Any:
     return out
 
 
-def parse_case(source: str | os.PathLike | Mapping) -> Case:
+def parse_case(source: str | os.PathLike | Mapping, quick: bool = False) -> Case:
     """Parse and validate a case.
 
     Parameters
@@ -792,6 +812,10 @@ def parse_case(source: str | os.PathLike | Mapping) -> Case:
         Path of a YAML case file, or an already-parsed mapping. It is merged over the default case
         (:data:`DEFAULT_CASE_TEXT`; user wins, lists replace, a changed ``kind`` replaces its mapping,
         ``solver`` merges option by option).
+    quick : bool
+        Merge the case's ``quick:`` block (a coarse, short variant: any case keys, same rules)
+        over it first; an error if the case has none. Without ``quick`` the block is ignored
+        (but it must be a mapping).
 
     Returns
     -------
@@ -811,6 +835,17 @@ def parse_case(source: str | os.PathLike | Mapping) -> Case:
         raw = load_yaml(source)
     else:
         _fail("source", "must be a path or a mapping", got=source)
+    if isinstance(raw, Mapping) and "quick" in raw:
+        raw = dict(raw)
+        variant = raw.pop("quick")
+        if not isinstance(variant, Mapping):
+            _fail("quick", "must be a mapping of case keys (the coarse, short variant)", got=variant)
+        if quick:
+            if "quick" in variant:
+                _fail("quick.quick", "a quick variant cannot have its own quick variant")
+            raw = _merge(raw, variant, "")
+    elif quick:
+        _fail("quick", "this case has no quick variant (a 'quick:' block of case keys)")
     case = Case._from_yaml(_merge(_DEFAULT, raw), "")
     return dataclasses.replace(case, source=yaml.dump(case.to_dict(), Dumper=_Dumper, sort_keys=False,
                                                       default_flow_style=None))

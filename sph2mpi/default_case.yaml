@@ -6,6 +6,8 @@
 #   * a map whose `kind` changes (transform, transform.bottom) replaces the default map as a whole,
 #     because its parameters belong to the kind;
 #   * solver options are merged option by option.
+# A case may also hold a `quick:` block: case keys (same rules) for a coarse, short variant, merged over
+# the case by `python -m sph2mpi CASE.yaml --quick` (the test suite runs every shipped case that way).
 # Units: SI. Lengths are metres in REAL space unless stated; times are simulated seconds unless stated.
 # Numbers: integers are accepted where a real number is expected; 1e-6 and 1.0e-6 are both numbers.
 
@@ -132,7 +134,11 @@ output:                    # frames, gauges, progress lines
   # Water-level gauges, e.g. [{name: centre, x: 0.25}]: name unique (letters, digits, '_', '.', '+',
   # '-'), x real [m] strictly between domain.x_min and domain.x_max.
   gauges: []
-  gauge_interval: null     # simulated time between gauge samples [s], > 0; null = every step
+  # Pressure probes, e.g. [{name: P1, x: 1.61, z: 0.003}]: Shepard kernel interpolation of the fluid
+  # pressure at the real point (x, z) (a wall sensor: x on the wall); nan where less than 10 % of a
+  # full support holds fluid. Written beside the gauges (same CSV and HDF5 group; names unique over both).
+  probes: []
+  gauge_interval: null     # simulated time between gauge/probe samples [s], > 0; null = every step
   progress_interval: 1.0   # wall-clock time between progress lines [s]; >= 0 (0 = every step)
 
 

@@ -45,6 +45,31 @@ def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5):
     return out
 
 
+def pressure_probes(P, transform, points, kernel, h, min_fill=0.1):
+    """Fluid pressure at real points by Shepard kernel interpolation in analysis space:
+    ``p(r) = sum_f V_f p_f w(r_hat_f - r_hat) / sum_f V_f w(r_hat_f - r_hat)`` over fluid
+    particles (METHOD.md eq. 5, normalised); nan where ``sum_f V_f w < min_fill`` (about 1 inside
+    the fluid, 1/2 on a wall or a flat surface), i.e. where the probe is out of the water."""
+    f = P.kind[:P.n_owned] == FLUID
+    x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
+    out = np.full(len(points), np.nan)
+    if x.size == 0 or len(points) == 0:
+        return out
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    ph = np.column_stack((x, transform.to_analysis(x, z)))
+    qh = np.column_stack((pts[:, 0], transform.to_analysis(pts[:, 0], pts[:, 1])))
+    tree = cKDTree(ph)
+    vol, p = P.vol[:P.n_owned][f], P.p[:P.n_owned][f]
+    for k, idx in enumerate(tree.query_ball_point(qh, kernel.support_radius(h))):  # a few probes
+        idx = np.asarray(idx, dtype=int)
+        if idx.size == 0:
+            continue
+        w = vol[idx] * kernel.w(np.linalg.norm(ph[idx] - qh[k], axis=1), h)
+        if w.sum() >= min_fill:
+            out[k] = float(np.dot(w, p[idx]) / w.sum())
+    return out
+
+
 def fluid_volume(P, transform):
     """Real fluid area ``sum V_hat / alpha`` (METHOD.md §3.4)."""
     f = P.kind[:P.n_owned] == FLUID

@@ -7,6 +7,8 @@ failure as a last frame; every frame written before stays readable.
 """
 
 import math
+import os
+import re
 import sys
 import time as _time
 from dataclasses import dataclass
@@ -19,14 +21,19 @@ from .isph import ISPH, StepConfig, UnstableRun
 from .kernels import get_kernel
 from .parallel import SlabDecomposition
 from .ppe import PPEError, PressureSolver
-from .particles import FLUID
+from .particles import FLUID, Particles
 from .scene import Region, build_scene, column_weights
 
 
-def load_case(source, comm=None):
+#: fields every frame holds, whatever ``output.fields`` asks for: what a restart reads
+RESTART_FIELDS = ("position", "velocity", "pressure", "kind", "id", "volume")
+
+
+def load_case(source, comm=None, quick=False):
     """Parse and validate a case (path, mapping or :class:`~sph2mpi.case.Case`) and build its
-    scene; nothing runs yet. Raises :class:`~sph2mpi.case.CaseError` for bad input."""
-    case = source if isinstance(source, Case) else parse_case(source)
+    scene; nothing runs yet. ``quick``: its coarse, short ``quick:`` variant. Raises
+    :class:`~sph2mpi.case.CaseError` for bad input."""
+    case = source if isinstance(source, Case) else parse_case(source, quick=quick)
     return Simulation(case, comm)
 
 
@@ -89,6 +96,8 @@ class Simulation:
             gravity_wave=tm.gravity_wave, dt_max=tm.dt_max, fixed_dt=tm.fixed_dt)
         self.t = 0.0
         self.step_no = 0
+        self._schedule = None                   # (next frame, next gauge) times after a restart
+        self._resume = None                     # the run file a restart continues, if the same
         self.stepper = None
         self.last_info = None
         self.imbalance = self.dec.imbalance(int(np.count_nonzero(self.particles.fluid)))
@@ -127,6 +136,105 @@ class Simulation:
         self.last_info = info
         return info
 
+    def restart(self, path):
+        """Continue from the last complete frame of the run file ``path`` (collective).
+
+        The particles, time, step number and output schedule are those of that frame (of the
+        frame before it if it holds the state of a failed step); with the
+        rank count that wrote it, also its slab edges and each particle's rank, so that the run
+        continues exactly as the uninterrupted one would (every frame leaves the owned particles
+        sorted by id, see :meth:`_sort_owned`). With another rank count the particles are dealt
+        out by position over the case's initial slabs. If ``path`` is this case's own run file,
+        :meth:`run` appends to it (and its XDMF and gauge CSV) after that frame; otherwise it
+        writes the case's files afresh, starting at the restart time.
+
+        Raises :class:`CaseError` naming the file and the problem when it cannot be read, holds
+        no complete frame, or does not match the case (particle count, ids, kinds, volumes).
+        """
+        from .output import read_frames
+        path = str(path)
+        problem, frame = None, None
+        try:
+            got = read_frames(path, last=True)
+            if got and got[0].get("attrs", {}).get("failed"):
+                # the last frame is the state a failed step left: restart from the one before,
+                # into other files (appending after the failed frame would break the series)
+                own = self.case.output_dir / (self.case.name + ".h5")
+                if os.path.exists(own) and os.path.samefile(path, own):
+                    raise FileExistsError
+                got = [f for f in read_frames(path) if not f.get("attrs", {}).get("failed")][-1:]
+            if not got:
+                problem = f"--restart: {path} holds no complete frame to restart from"
+            else:
+                frame = got[0]
+        except FileExistsError:
+            problem = (f"--restart: the last frame of {path} is the state of a failed step; to go on "
+                       f"from the frame before it, give the case another name (its own files would "
+                       f"be overwritten)")
+        except (OSError, KeyError, ValueError) as exc:
+            problem = f"--restart: cannot read {path!r} as a run file: {exc}"
+        if frame is not None and problem is None:
+            problem = self._check_restart_frame(path, frame)
+        problem = self.dec.first_error(problem)
+        if problem is not None:
+            raise CaseError(re.sub(r"^\[rank \d+\] ", "", problem))
+        attrs = frame.get("attrs", {})
+        dec = self.dec
+        gid = frame["id"].astype(np.int64)
+        if int(attrs.get("n_ranks", -1)) == dec.size and "slab_edges" in attrs and "rank" in frame:
+            dec.edges = np.asarray(attrs["slab_edges"], dtype=float).copy()
+            mine = frame["rank"] == dec.rank
+        else:
+            mine = dec.mine(frame["position"][:, 0])
+        rows = np.flatnonzero(mine)
+        rows = rows[np.argsort(gid[rows], kind="stable")]
+        self.particles = Particles(frame["position"][rows].astype(float),
+                                   frame["velocity"][rows].astype(float),
+                                   frame["pressure"][rows].astype(float),
+                                   frame["kind"][rows].astype(self.particles.kind.dtype),
+                                   gid[rows].copy(), frame["volume"][rows].astype(float))
+        self.t = float(frame["time"])
+        self.step_no = int(frame["step"])
+        nf, ng = attrs.get("next_frame"), attrs.get("next_gauge")
+        self._schedule = (None if nf is None else float(nf), None if ng is None else float(ng))
+        own = self.case.output_dir / (self.case.name + ".h5")
+        self._resume = os.path.exists(own) and os.path.samefile(path, own)
+        self.imbalance = dec.imbalance(int(np.count_nonzero(self.particles.kind == FLUID)))
+        return self
+
+    def _check_restart_frame(self, path, frame):
+        """One line naming what does not match between the restart frame and this case."""
+        missing = [k for k in RESTART_FIELDS if k not in frame]
+        if missing:
+            return f"--restart: {path} frame at t = {frame['time']:g} s lacks {', '.join(missing)}"
+        n = len(frame["id"])
+        if n != self.n_global:
+            return (f"--restart: {path} holds {n} particles, this case builds {self.n_global} "
+                    f"(a different scene or resolution)")
+        gid = np.asarray(frame["id"], dtype=np.int64)
+        if not np.array_equal(np.sort(gid), np.arange(n)):
+            return f"--restart: {path}: particle ids are not 0..{n - 1}"
+        P = self.particles                       # this rank's part of the case's own scene
+        order = np.argsort(gid)
+        kind, vol = frame["kind"][order][P.gid], frame["volume"][order][P.gid]
+        if not np.array_equal(kind, P.kind):
+            return f"--restart: {path}: particle kinds differ from this case's scene"
+        if not np.allclose(vol, P.vol, rtol=1e-12, atol=0.0):
+            return f"--restart: {path}: particle volumes differ from this case's scene"
+        return None
+
+    def _sort_owned(self):
+        """Order the owned particles by global id (at every frame): a restart from that frame
+        deals them out in this order, so the two runs sum in the same order from there on."""
+        P = self.particles
+        order = np.argsort(P.gid[:P.n_owned], kind="stable")
+        if np.all(order[1:] > order[:-1]):
+            return
+        self.particles = P.subset(order)
+        st = self.stepper
+        if st is not None and st.last_surface is not None and len(st.last_surface) == len(order):
+            st.last_surface = st.last_surface[order]
+
     def fields(self):
         """The output fields the case asks for (METHOD.md §6.4: real positions and velocities)."""
         P = self.particles
@@ -144,28 +252,42 @@ class Simulation:
                                      self.stepper.last_surface is not None
                                      else np.zeros(n, dtype=bool)),
         }
-        names = set(self.case.output.fields) | {"position"}
+        names = set(self.case.output.fields) | set(RESTART_FIELDS)
         local = {k: np.array(everything[k]()) for k in everything if k in names}
+        if self.dec.size > 1:
+            local["rank"] = np.full(n, self.dec.rank, dtype=np.int32)
         return self.dec.gather(local, P.gid[:n])          # rank 0: sorted by global id
 
+    def _frame_attrs(self, next_frame, next_gauge):
+        """What a restart needs besides the fields: the schedule and the slabs."""
+        attrs = {"n_ranks": self.dec.size, "next_frame": float(next_frame)}
+        if next_gauge is not None:
+            attrs["next_gauge"] = float(next_gauge)
+        if self.dec.size > 1:
+            attrs["slab_edges"] = np.asarray(self.dec.edges, dtype=float)
+        return attrs
+
     def gauge_values(self):
-        """Water levels at the gauges (collective; the value on rank 0)."""
-        g = self.case.output.gauges
-        if not g:
+        """Water levels at the gauges, then the probe pressures (collective; the values on
+        rank 0, None elsewhere)."""
+        out = self.case.output
+        if not out.gauges and not out.probes:
             return np.zeros(0)
         P = self.particles
         rc = self.kernel.support_radius(self.h)
-        xs = np.array([x.x for x in g])
+        xs = np.array([g.x for g in out.gauges] + [p.x for p in out.probes])
         near = (P.kind == FLUID) & (np.min(np.abs(P.x[:, 0][:, None] - xs[None, :]), axis=1)
                                     <= self.dx + rc)
         got = self.dec.gather({"x": P.x[near], "v": P.v[near], "p": P.p[near],
                                "kind": P.kind[near], "vol": P.vol[near]}, P.gid[near])
         if got is None:
             return None
-        from .particles import Particles
         Q = Particles(got["x"], got["v"], got["p"], got["kind"], np.arange(len(got["x"])),
                       got["vol"])
-        return diagnostics.water_levels(Q, self.transform, xs, self.dx, rc)
+        levels = diagnostics.water_levels(Q, self.transform, xs[:len(out.gauges)], self.dx, rc)
+        probes = diagnostics.pressure_probes(Q, self.transform, [(p.x, p.z) for p in out.probes],
+                                             self.kernel, self.h)
+        return np.concatenate((levels, probes))
 
     # ------------------------------------------------------------------------------------------
     def run(self, end=None, max_steps=None, write=True, quiet=False, stream=None):
@@ -185,20 +307,37 @@ class Simulation:
         problem = None
         if write and root:
             try:
-                writer = RunWriter(str(case.output_dir), case.name, case.source,
-                                   attrs={"n_particles": self.n_global, "dx": self.dx,
-                                          "scheme": case.scheme, "transform": case.transform.kind},
-                                   gauges=[(g.name, g.x) for g in case.output.gauges])
+                if self._resume:
+                    writer = RunWriter.resume(str(case.output_dir), case.name)
+                    if writer.n_frames and abs(writer.time_of_last_frame - self.t) > 1e-12:
+                        problem = (f"--restart: the last complete frame of {writer.h5_path} is at "
+                                   f"t = {writer.time_of_last_frame:g} s, the restart state at "
+                                   f"t = {self.t:g} s")
+                else:
+                    writer = RunWriter(str(case.output_dir), case.name, case.source,
+                                       attrs={"n_particles": self.n_global, "dx": self.dx,
+                                              "scheme": case.scheme,
+                                              "transform": case.transform.kind},
+                                       gauges=[(g.name, g.x) for g in case.output.gauges]
+                                       + [(p.name, p.x) for p in case.output.probes])
             except OSError as exc:
                 problem = (f"output.directory: cannot write the run files into "
                            f"{str(case.output_dir)!r}: {exc.strerror or exc}")
+            except ValueError as exc:
+                problem = f"--restart: {exc}"
         problem = self.dec.first_error(problem)              # every rank stops, not only rank 0
         if problem is not None:
-            raise CaseError(problem.split("] ", 1)[-1])
+            raise CaseError(re.sub(r"^\[rank \d+\] ", "", problem))
         out_dt = case.output.interval
         g_dt = case.output.gauge_interval
-        next_frame = self.t
-        next_gauge = self.t
+        next_frame = next_gauge = self.t
+        # after a restart the state at self.t is already written: continue its schedule
+        resumed = self._schedule is not None
+        if resumed:
+            nf, ng = self._schedule
+            next_frame = self.t + out_dt if nf is None else nf
+            next_gauge = self.t if ng is None else ng
+            self._schedule, self._resume = None, None
         frames = 0
         its = []
         t_wall = _time.perf_counter()
@@ -206,19 +345,24 @@ class Simulation:
         steps0 = self.step_no
         try:
             while True:
-                if write and self.t >= next_gauge - 1e-12 and case.output.gauges:
+                fresh = not resumed
+                resumed = False
+                if fresh and write and self.t >= next_gauge - 1e-12 and (case.output.gauges or
+                                                                         case.output.probes):
                     with ppe.event("output"):
                         values = self.gauge_values()
                         if writer is not None:
                             writer.write_gauges(self.t, values)
                     next_gauge = self.t if g_dt is None else next_gauge + g_dt
-                if write and self.t >= next_frame - 1e-12:
+                if fresh and write and self.t >= next_frame - 1e-12:
+                    next_frame += out_dt
                     with ppe.event("output"):
+                        self._sort_owned()
                         fields = self.fields()
                         if writer is not None:
-                            writer.write_frame(self.t, self.step_no, fields)
+                            writer.write_frame(self.t, self.step_no, fields,
+                                               attrs=self._frame_attrs(next_frame, next_gauge))
                     frames += 1
-                    next_frame += out_dt
                 done = self.t >= end - 1e-12 or (max_steps is not None and
                                                  self.step_no - steps0 >= max_steps)
                 if done:
@@ -230,17 +374,19 @@ class Simulation:
                     last_print = now
                     print(self._progress(end, now - t_wall, self.step_no - steps0), file=stream,
                           flush=True)
-            if write and frames and self.t > next_frame - out_dt + 1e-12:
+            if write and self.step_no > steps0 and self.t > next_frame - out_dt + 1e-12:
+                self._sort_owned()
                 fields = self.fields()
                 if writer is not None:
-                    writer.write_frame(self.t, self.step_no, fields)
+                    writer.write_frame(self.t, self.step_no, fields,
+                                       attrs=self._frame_attrs(next_frame, next_gauge))
                 frames += 1
         except (UnstableRun, PPEError) as exc:
             if write:                           # the state the failing step left, at its time
                 fields = self.fields()
                 t_fail, step_fail = getattr(self, "_failing", (self.t, self.step_no))
                 if writer is not None:
-                    writer.write_frame(t_fail, step_fail, fields)
+                    writer.write_frame(t_fail, step_fail, fields, attrs={"failed": 1})
                     writer.close()
                 exc.args = (f"{exc.args[0]}; the state at failure is the last frame of "
                             f"{case.output_dir / (case.name + '.h5')}",)

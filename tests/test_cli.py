@@ -118,7 +118,7 @@ BAD = [
     ("duplicate-gauge",
      "time: {{end: 0.0}}\n"
      "output: {{directory: '{out}', gauges: [{{name: g, x: 0.1}}, {{name: g, x: 0.2}}]}}\n",
-     "output.gauges[1].name: duplicate gauge name", ["got 'g'"]),
+     "output.gauges[1].name: duplicate name", ["got 'g'"]),
     ("domain-width-not-multiple-of-dx", "resolution: {{dx: 0.03}}\n" + SAFE,
      "domain/resolution: domain width x_max - x_min = 0.5 must be a multiple of resolution.dx = 0.03",
      []),
@@ -334,13 +334,22 @@ def test_case_runs_five_steps(five_steps, name):
     p = last["pressure"][fluid]
     assert np.all(np.isfinite(last["pressure"]))
     speed = np.linalg.norm(last["velocity"], axis=1)
-    assert speed.max() < 0.1 and summary.max_speed < 0.1
+    still = name.startswith("hydrostatic")
+    # a released column's top corner accelerates at several g at first (0.58 m/s after 5 steps
+    # of 2.5 ms in the CADAM reservoir at alpha = 1, measured): bound dam breaks by free fall
+    vmax = 0.1 if still else np.sqrt(2 * sim.case.physics.gravity * sim.case.fluid[0].level)
+    assert speed.max() < vmax and summary.max_speed < vmax
     # near hydrostatic: the deepest particle carries about rho g (eta0 - z), no big suction
     rho, g = sim.case.physics.rho, sim.case.physics.gravity
     eta0 = sim.case.fluid[0].level
     deepest = last["position"][fluid, 1].min()
-    assert p.max() == pytest.approx(rho * g * (eta0 - deepest), rel=0.05)
-    assert p.min() > -0.02 * p.max()
+    # a released dam-break column loses its hydrostatic pressure at once near the front
+    # (measured: 8 % below at the deepest particle of the Lobovsky column after 5 steps)
+    rel = 0.05 if still else 0.15
+    assert p.max() == pytest.approx(rho * g * (eta0 - deepest), rel=rel)
+    # known: the thin tip of the sill's downstream pool on the slope (x = 4.85 m) takes -36 Pa
+    # (3.5 % of the largest pressure) in the first steps; the hydrostatic cases stay >= -2 %
+    assert p.min() > (-0.02 if still else -0.05) * p.max()
 
 
 def test_plot_pressure_writes_a_png(five_steps, tmp_path):

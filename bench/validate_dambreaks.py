@@ -1,0 +1,325 @@
+"""Dam breaks against measurements (issue 6): run the cases on 2 ranks, compare the gauges, plot.
+
+    ./run bench validate_dambreaks                     # all cases, mpirun -n 2 (about 1.5 h)
+    ./run bench validate_dambreaks --cases dambreak_lobovsky --ranks 2
+    ./run bench validate_dambreaks --report            # tables and plots from finished runs only
+    ./run bench validate_dambreaks --quick             # the quick variants (a smoke test)
+
+Cases (``cases/``): the seed's triangular sill (proposed: bottom-fitted ellipsoidal alpha = 2; and
+conventional: bottom-fitted alpha = 1), the CADAM 38 m flume with its 0.4 m bump, Lobovsky et al.
+(2014) H = 0.3 m. Each runs with ``mpirun -n --ranks python -m sph2mpi CASE.yaml`` into
+``runs/validate_dambreaks/<case>/`` (a finished run is not repeated unless ``--fresh``).
+
+Written to ``bench/results/``:
+
+* ``dambreaks_rmse.csv``: RMSE per case, gauge and measured series over the measured window
+  (CADAM: water depth above the local bed [m], against both digitisations; Lobovsky: water level
+  in units of H over t sqrt(g/H) <= 11.23), with the resolution, particle count, rank count and
+  wall time of the run;
+* ``dambreak_<case>_gauges.csv``: the simulated gauge (and probe) series;
+* ``dambreaks_<name>.png``: water level against time per gauge, simulation lines over the measured
+  points; the sill's two variants side by side (no measured series is available to us);
+  ``dambreaks_sill_pressure.png``: the pressure field of both sill variants at t = 3.6 s (the seed's
+  Fig. 10).
+
+Gauge estimator (``diagnostics.water_levels``, METHOD.md §9.3): the highest fluid particle within
+one dx of the gauge that has at least 5 fluid neighbours, plus dx/(2 alpha); nan (dry) where there
+is none, read as depth 0.
+"""
+
+import argparse
+import csv
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+DATA = os.path.join(os.path.dirname(ROOT), "shared", "data")
+RESULTS = os.path.join(HERE, "results")
+CASES = ["dambreak_lobovsky", "dambreak_triangular_sill", "dambreak_triangular_sill_conventional",
+         "dambreak_cadam_bump"]
+LOBOVSKY_H = 0.3
+LOBOVSKY_SERIES = {"H1": ["H1_2"], "H2": ["H2_3", "H2_4"], "H3": ["H3_3", "H3_4"],
+                   "H4": ["H4_4", "H4_5"]}       # first: the series TNL-SPH compares with
+CADAM_GAUGES = ["G2", "G4", "G10", "G13", "G20"]
+
+
+# ---------------------------------------------------------------------------------------- data
+
+def _read_xy(path):
+    """Two numeric columns from a digitised file (BOM, headers, trailing commas, '#' comments)."""
+    rows = []
+    with open(path, encoding="utf-8-sig") as f:
+        for line in f:
+            parts = [p for p in re.split(r"[,\s]+", line.strip()) if p]
+            try:
+                rows.append((float(parts[0]), float(parts[1])))
+            except (IndexError, ValueError):
+                continue                         # header or comment
+    a = np.array(rows)
+    return a[np.argsort(a[:, 0], kind="stable")]  # digitising noise: a few times out of order
+
+
+def cadam_data():
+    """{gauge: {"ersing": (t, h), "arrakis": (t, h)}}, depths above the local bed [m]."""
+    out = {}
+    base = os.path.join(DATA, "cadam_triangular_bump_38m")
+    for g in CADAM_GAUGES:
+        d = {}
+        p = os.path.join(base, "ersing2024_digitized", f"{g}_Experimental.csv")
+        if os.path.exists(p):
+            d["ersing"] = _read_xy(p).T
+        p = os.path.join(base, "arrakis_digitized", f"REF_{g}.txt")
+        if os.path.exists(p):
+            d["arrakis"] = _read_xy(p).T
+        out[g] = d
+    return out
+
+
+def lobovsky_data():
+    """{probe: {series: (t [s], h/H)}}."""
+    base = os.path.join(DATA, "lobovsky2014_dambreak_H300", "waterLevel")
+    scale = np.sqrt(LOBOVSKY_H / 9.81)
+    out = {}
+    for probe, names in LOBOVSKY_SERIES.items():
+        out[probe] = {}
+        for n in names:
+            T, h = _read_xy(os.path.join(base, f"Fig16_WaterLevels_{n}.dat")).T
+            out[probe][n] = (T * scale, h)
+    return out
+
+
+def rmse(t_sim, y_sim, t_ref, y_ref):
+    """RMSE of the simulation (linearly interpolated) at the reference times it covers."""
+    m = (t_ref >= t_sim[0]) & (t_ref <= t_sim[-1])
+    if not m.any():
+        return float("nan"), 0
+    d = np.interp(t_ref[m], t_sim, y_sim) - y_ref[m]
+    return float(np.sqrt(np.mean(d * d))), int(m.sum())
+
+
+# ---------------------------------------------------------------------------------------- runs
+
+def run_case(name, ranks, runs, quick, fresh):
+    """Run one case under mpirun (unless its summary exists); returns the summary dict."""
+    out = os.path.join(runs, name)
+    summary_path = os.path.join(out, "summary.json")
+    if os.path.exists(summary_path) and not fresh:
+        with open(summary_path) as f:
+            return json.load(f)
+    os.makedirs(out, exist_ok=True)
+    import yaml
+    from sph2mpi.case import parse_case
+    case = parse_case(os.path.join(ROOT, "cases", name + ".yaml"), quick=quick).to_dict()
+    case["output"]["directory"] = out
+    case_path = os.path.join(out, name + ".yaml")
+    with open(case_path, "w") as f:
+        yaml.safe_dump(case, f, sort_keys=False)
+    cmd = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if ranks > 2 else []) + \
+        [sys.executable, "-m", "sph2mpi", case_path]
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMP_NUM_THREADS": "1"}
+    print(f"[validate] {' '.join(cmd)}", flush=True)
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    tail = (p.stdout.strip().splitlines() or [""])[-1]
+    summary = {"case": name, "ranks": ranks, "wall_s": wall, "exit": p.returncode,
+               "dx": case["resolution"]["dx"], "quick": quick, "message": tail,
+               "stderr": p.stderr.strip()[-2000:]}
+    m = re.search(r"\((\d+) steps", tail)
+    summary["steps"] = int(m.group(1)) if m else None
+    from sph2mpi.output import read_frames
+    h5 = os.path.join(out, name + ".h5")
+    if os.path.exists(h5):
+        last = read_frames(h5, last=True)
+        if last:
+            summary["t_end"] = last[0]["time"]
+            summary["particles"] = int(len(last[0]["id"]))
+    with open(summary_path, "w") as f:
+        json.dump(summary, f, indent=1)
+    print(f"[validate] {name}: exit {p.returncode}, {wall:.0f} s, {tail}", flush=True)
+    if p.returncode:
+        print(p.stderr[-2000:], file=sys.stderr)
+    return summary
+
+
+def gauges_of(runs, name):
+    from sph2mpi.output import read_gauges
+    path = os.path.join(runs, name, name + "_gauges.csv")
+    return read_gauges(path) if os.path.exists(path) else None
+
+
+def bed_at(name, x):
+    from sph2mpi.case import parse_case
+    case = parse_case(os.path.join(ROOT, "cases", name + ".yaml"))
+    return float(case.transform.build_bottom().h(np.array([x]))[0])
+
+
+# ------------------------------------------------------------------------------------ analysis
+
+def analyse(runs, summaries):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from sph2mpi.case import parse_case
+    rows = []
+    os.makedirs(RESULTS, exist_ok=True)
+    for name, s in summaries.items():
+        src = os.path.join(runs, name, name + "_gauges.csv")
+        if os.path.exists(src):
+            shutil.copyfile(src, os.path.join(RESULTS, f"{name}_gauges.csv"))
+
+    def info(name):
+        s = summaries.get(name, {})
+        return {k: s.get(k) for k in ("dx", "particles", "ranks", "wall_s", "steps", "t_end")}
+
+    # Lobovsky
+    g = gauges_of(runs, "dambreak_lobovsky")
+    if g is not None:
+        data = lobovsky_data()
+        fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+        for ax, (probe, series) in zip(axes.ravel(), data.items()):
+            t, lev = g["time"], np.nan_to_num(g[probe], nan=0.0) / LOBOVSKY_H
+            for n, (tr, hr) in series.items():
+                e, npts = rmse(t, lev, tr, hr)
+                rows.append({"case": "dambreak_lobovsky", "gauge": probe, "reference": n,
+                             "quantity": "water level / H", "rmse": e, "points": npts, **info("dambreak_lobovsky")})
+                ax.plot(tr * np.sqrt(9.81 / LOBOVSKY_H), hr, ".", ms=2, label=f"experiment {n} (RMSE {e:.3f} H)")
+            ax.plot(t * np.sqrt(9.81 / LOBOVSKY_H), lev, "k-", lw=1, label="sph2mpi")
+            ax.set_title(f"Lobovsky et al. 2014, H = 0.3 m: {probe}", fontsize=9)
+            ax.set_ylabel("h / H")
+            ax.legend(fontsize=7)
+        for ax in axes[1]:
+            ax.set_xlabel("t sqrt(g/H)")
+        fig.tight_layout()
+        fig.savefig(os.path.join(RESULTS, "dambreaks_lobovsky.png"), dpi=110)
+        plt.close(fig)
+
+    # CADAM
+    g = gauges_of(runs, "dambreak_cadam_bump")
+    if g is not None:
+        data = cadam_data()
+        case = parse_case(os.path.join(ROOT, "cases", "dambreak_cadam_bump.yaml"))
+        xs = {x.name: x.x for x in case.output.gauges}
+        fig, axes = plt.subplots(len(CADAM_GAUGES), 1, figsize=(9, 12), sharex=True)
+        for ax, gname in zip(axes, CADAM_GAUGES):
+            bed = bed_at("dambreak_cadam_bump", xs[gname])
+            t, depth = g["time"], np.maximum(np.nan_to_num(g[gname] - bed, nan=0.0), 0.0)
+            for ref, (tr, hr) in data[gname].items():
+                e, npts = rmse(t, depth, tr, hr)
+                rows.append({"case": "dambreak_cadam_bump", "gauge": gname, "reference": ref,
+                             "quantity": "depth [m]", "rmse": e, "points": npts, **info("dambreak_cadam_bump")})
+                ax.plot(tr, hr, ".", ms=3, label=f"{ref} digitisation (RMSE {e:.3f} m)")
+            ax.plot(t, depth, "k-", lw=1, label="sph2mpi")
+            ax.set_ylabel(f"{gname} depth [m]")
+            ax.legend(fontsize=7, loc="upper left")
+        axes[0].set_title("CADAM 38 m flume, triangular bump (downstream pool 0.15 m)", fontsize=9)
+        axes[-1].set_xlabel("t [s]")
+        fig.tight_layout()
+        fig.savefig(os.path.join(RESULTS, "dambreaks_cadam.png"), dpi=110)
+        plt.close(fig)
+
+    # triangular sill: the two variants
+    variants = [("dambreak_triangular_sill", "proposed, bottom-fitted ellipsoidal alpha = 2"),
+                ("dambreak_triangular_sill_conventional", "conventional, bottom-fitted alpha = 1")]
+    got = [(n, lab, gauges_of(runs, n)) for n, lab in variants]
+    if any(x[2] is not None for x in got):
+        fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+        for ax, gname in zip(axes, ["G1", "G2", "G3"]):
+            for n, lab, gg in got:
+                if gg is not None:
+                    ax.plot(gg["time"], gg[gname], lw=0.8, label=lab)
+            ax.set_ylabel(f"{gname} level z [m]")
+            ax.legend(fontsize=7)
+        axes[0].set_title("Dam break over a triangular sill (seed Fig. 9 geometry): G1 x = 5.575, "
+                          "G2 4.925, G3 3.935 m", fontsize=9)
+        axes[-1].set_xlabel("t [s]")
+        fig.tight_layout()
+        fig.savefig(os.path.join(RESULTS, "dambreaks_sill.png"), dpi=110)
+        plt.close(fig)
+        pressure_snapshot(runs, variants, 3.6, os.path.join(RESULTS, "dambreaks_sill_pressure.png"))
+        for n, lab, gg in got:
+            if gg is None:
+                continue
+            late = gg["time"] >= 20.0
+            for gname in ("G1", "G2", "G3"):
+                if late.any():
+                    amp = float(np.nanstd(gg[gname][late]))
+                    rows.append({"case": n, "gauge": gname, "reference": "none (std of level, t >= 20 s)",
+                                 "quantity": "level oscillation [m]", "rmse": amp,
+                                 "points": int(late.sum()), **info(n)})
+    keys = ["case", "gauge", "reference", "quantity", "rmse", "points", "dx", "particles", "ranks",
+            "wall_s", "steps", "t_end"]
+    with open(os.path.join(RESULTS, "dambreaks_rmse.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    for r in rows:
+        print(f"{r['case']:40s} {r['gauge']:4s} {r['reference']:32s} {r['rmse']:.4f} ({r['quantity']})")
+
+
+def pressure_snapshot(runs, variants, t_snap, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import h5py
+    fig, axes = plt.subplots(len(variants), 1, figsize=(12, 2.6 * len(variants)))
+    for ax, (n, lab) in zip(np.atleast_1d(axes), variants):
+        h5 = os.path.join(runs, n, n + ".h5")
+        if not os.path.exists(h5):
+            ax.set_axis_off()
+            continue
+        with h5py.File(h5, "r") as f:
+            best = min((k for k in f["frames"] if int(f["frames"][k].attrs.get("complete", 0))),
+                       key=lambda k: abs(f["frames"][k].attrs["time"] - t_snap))
+            fr = f["frames"][best]
+            x, kind, p, t = fr["position"][()], fr["kind"][()], fr["pressure"][()], fr.attrs["time"]
+        fl = kind == 0
+        sc = ax.scatter(x[fl, 0], x[fl, 1], c=p[fl], s=1.5, cmap="viridis", vmin=0, vmax=1100)
+        ax.scatter(x[~fl, 0], x[~fl, 1], c="0.7", s=0.5)
+        fig.colorbar(sc, ax=ax, label="p [Pa]", fraction=0.03)
+        ax.set_title(f"{lab}: t = {t:.2f} s", fontsize=9)
+        ax.set_xlim(2.0, 5.6)
+        ax.set_ylim(-0.01, 0.15)
+        ax.set_ylabel("z [m]")
+    np.atleast_1d(axes)[-1].set_xlabel("x [m]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cases", nargs="+", default=CASES, choices=CASES)
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="the cases' quick variants (smoke test)")
+    ap.add_argument("--fresh", action="store_true", help="run again even if a summary exists")
+    ap.add_argument("--report", action="store_true", help="no runs: tables and plots from finished runs")
+    args = ap.parse_args(argv)
+    runs = os.path.join(ROOT, "runs", "validate_dambreaks" + ("_quick" if args.quick else ""))
+    summaries = {}
+    for name in args.cases:
+        if args.report:
+            p = os.path.join(runs, name, "summary.json")
+            if os.path.exists(p):
+                with open(p) as f:
+                    summaries[name] = json.load(f)
+        else:
+            summaries[name] = run_case(name, args.ranks, runs, args.quick, args.fresh)
+    if args.quick:
+        print("quick variants: no comparison written")
+        return 0
+    analyse(runs, summaries)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

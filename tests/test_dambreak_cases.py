@@ -1,0 +1,93 @@
+"""The dam-break cases (issue 6) run: each shipped case's ``quick:`` variant for a few steps,
+serially and on 2/3 ranks; gauges and pressure probes land in the gauge CSV; ``--quick`` on a case
+without a quick variant is a one-line error."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from sph2mpi.case import CaseError, parse_case
+from sph2mpi.output import read_frames, read_gauges
+from sph2mpi.simulation import load_case
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+DAMBREAKS = sorted(p for p in CASES.glob("dambreak_*.yaml"))
+
+
+def quick(path, out):
+    case = parse_case(path, quick=True).to_dict()
+    case["output"]["directory"] = str(out)
+    return case
+
+
+def test_the_dam_break_cases_are_shipped():
+    names = {p.stem for p in DAMBREAKS}
+    assert {"dambreak_triangular_sill", "dambreak_triangular_sill_conventional",
+            "dambreak_cadam_bump", "dambreak_lobovsky"} <= names
+    sill, conv = (parse_case(CASES / f"{n}.yaml") for n in ("dambreak_triangular_sill",
+                                                            "dambreak_triangular_sill_conventional"))
+    assert (sill.scheme, sill.transform.kind, sill.transform.params["alpha"]) == \
+        ("proposed", "bottom_fitted_ellipsoidal", 2.0)
+    assert (conv.scheme, conv.transform.kind) == ("conventional", "bottom_fitted")
+    assert [g.x for g in sill.output.gauges] == [5.575, 4.925, 3.935]
+
+
+@pytest.mark.parametrize("path", DAMBREAKS, ids=lambda p: p.stem)
+def test_quick_variant_runs(path, tmp_path):
+    sim = load_case(quick(path, tmp_path))
+    summary = sim.run(quiet=True)
+    end = sim.case.time.end                 # the last step ends at or just after end
+    assert summary.steps >= 5 and end - 1e-12 <= summary.time <= end + sim.case.time.dt_max
+    g = read_gauges(Path(summary.output).with_name(sim.case.name + "_gauges.csv"))
+    names = [x.name for x in sim.case.output.gauges] + [p.name for p in sim.case.output.probes]
+    assert list(g) == ["time"] + names and len(g["time"]) >= 3
+    levels = np.array([g[x.name] for x in sim.case.output.gauges])
+    fluid = [x for x in sim.case.fluid]
+    for k, gauge in enumerate(sim.case.output.gauges):   # a gauge over still water reads its level
+        wet = [r.level for r in fluid if r.x[0] < gauge.x < r.x[1] and
+               sim.case.transform.build_bottom().h(np.array([gauge.x]))[0] < r.level - 2 * sim.dx]
+        if wet:
+            assert abs(levels[k, 0] - wet[0]) < 0.6 * sim.dx, (gauge.name, levels[k, 0], wet[0])
+    frames = read_frames(summary.output)
+    assert frames[-1]["time"] == summary.time
+
+
+def test_probes_read_the_hydrostatic_pressure_in_a_still_tank(tmp_path):
+    """Probes on the side wall, inside and above the still tank, against rho g (eta0 - dx/2 - z)
+    (p = 0 sits on the top particles, dx/2 below the surface, METHOD.md §6.2)."""
+    case = yaml.safe_load((CASES / "hydrostatic_tank.yaml").read_text())
+    case["output"].update({"directory": str(tmp_path), "gauge_interval": 0.001,
+                           "probes": [{"name": "wall", "x": 0.0, "z": 0.05},
+                                      {"name": "inside", "x": 0.2, "z": 0.12},
+                                      {"name": "air", "x": 0.2, "z": 0.35}]})
+    sim = load_case(case)
+    sim.run(end=0.002, quiet=True)
+    g = read_gauges(tmp_path / f"{sim.case.name}_gauges.csv")
+    assert np.isnan(g["air"][-1])
+    for name, z in (("wall", 0.05), ("inside", 0.12)):
+        exact = 1000 * 9.81 * (0.25 - 0.005 - z)
+        assert abs(g[name][-1] - exact) < 1e-3 * exact, (name, g[name], exact)
+
+
+def test_quick_flag_on_a_case_without_quick_variant(tmp_path):
+    with pytest.raises(CaseError, match="quick: this case has no quick variant"):
+        parse_case(CASES / "hydrostatic_tank.yaml", quick=True)
+    raw = yaml.safe_load((CASES / "dambreak_lobovsky.yaml").read_text())
+    raw["quick"] = [1, 2]
+    with pytest.raises(CaseError, match="quick: must be a mapping"):
+        parse_case(raw)
+
+
+@pytest.mark.mpi(nprocs=(2, 3))
+@pytest.mark.parametrize("name", ["dambreak_triangular_sill", "dambreak_cadam_bump", "dambreak_lobovsky"])
+def test_quick_variant_runs_under_mpi(comm, tmp_path_factory, name):
+    tmp = comm.bcast(str(tmp_path_factory.mktemp("q")) if comm.rank == 0 else None)
+    try:
+        sim = load_case(quick(CASES / f"{name}.yaml", tmp), comm=comm)
+    except CaseError as exc:                    # coarse slabs: more ranks than the quick case holds
+        assert "supports at most mpirun -n" in str(exc)
+        return
+    sim.run(quiet=True)
+    assert comm.allreduce(sim.particles.n_owned) == sim.n_particles
