@@ -114,8 +114,8 @@ def plot(results, path, end):
             ax.grid(alpha=0.3, which="both")
             if row == 1:
                 ax.set_xlabel(name + unit)
-            if row == 0 and col == 0:
-                ax.legend(fontsize=7, loc="lower left")
+            if row == 0 and ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=7, loc="center right")
     axes[0, 0].set_title(f"ellipsoidal particles, hydrostatic tank, t = {end:g} s", fontsize=9)
     axes[0, 1].set_title(f"bottom-fitted, cosine bed Lx = 50 cm, t = {end:g} s", fontsize=9)
     fig.suptitle("seed settings: analysis moments, div r < 1.7;  improved: real moments + surface scan"
