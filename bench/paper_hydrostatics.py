@@ -33,7 +33,7 @@ EXTRA_RADII = [0.06, 0.07, 0.08]
 #: the seed's method as METHOD.md specifies it, and this project's defaults (README "Choosing settings")
 VARIANTS = {
     "seed": {"moments": "analysis", "free_surface": {"scan": False}},
-    "improved": {},
+    "improved": {"moments": "real", "free_surface": {"scan": True}},
 }
 
 

@@ -25,6 +25,12 @@ fluid:
 
 scheme: proposed           # compare with scheme: conventional (seed Table 1)
 
+# Over the curved bed the analysis-space surface is tilted: confirm free-surface candidates by the
+# real-space scan (else the second row is flagged too) and take the operators' Taylor moments from
+# real displacements (the default), so that the hydrostatic pressure is exact for them (README,
+# "The paper's hydrostatic studies").
+free_surface: {scan: true}
+
 stabilisation:
   gamma: 0.01              # METHOD.md §5.1 default; applied only away from the free surface (§5 note B)
   # OPS + DS + XSPH as in every case of the seed (ch. 5). XSPH smooths the stored velocity

@@ -510,7 +510,7 @@ class FreeSurface(_Node):
     threshold: float = _f(1.7, _Real(gt=0, lt=2))
     splash: float = _f(0.4, _Real(ge=0))
     min_neighbors: int = _f(8, _Int(ge=0))
-    scan: bool = _f(True, _Bool())
+    scan: bool = _f(False, _Bool())
 
     def _check(self, path):
         if not self.splash < self.threshold:

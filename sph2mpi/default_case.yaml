@@ -89,10 +89,13 @@ free_surface:
   min_neighbors: 8         # fewer neighbours than this -> splash particle; integer >= 0
   # Confirm each candidate (d < threshold) by a scan in real space: it stays a free-surface particle
   # only if no fluid neighbour lies within 45 degrees of its outward normal (Marrone et al. 2010,
-  # wall dummies not scanned; operators.surface_scan). Over sloping beds the analysis surface is
-  # tilted and the second row's d drops to 1.58 (cosine bed, R = 8 cm): without the scan it is
-  # flagged, gets p = 0 and drives a spurious current (1.6e-2 m/s at t = 1 s, measured).
-  scan: true
+  # wall dummies not scanned; operators.surface_scan). For still water over sloping beds: there the
+  # analysis surface is tilted and the second row's d drops to 1.58 (cosine bed, R = 8 cm); without
+  # the scan it is flagged, gets p = 0 and drives a spurious current (1.6e-2 m/s at t = 1 s, measured;
+  # cases/hydrostatic_cosine_bottom.yaml turns it on). Off by default: in a dam break (Lobovsky,
+  # dx = 1 cm, t = 0.7 s) it un-flagged surface particles of the broken front and the fluid pressure
+  # reached -3.1 / +8.0 kPa, against -0.39 / +1.5 kPa without it (measured).
+  scan: false
 
 # Stabilisation: every item is OFF unless the case asks for it (model only what the scene requires).
 stabilisation:

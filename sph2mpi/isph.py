@@ -48,7 +48,7 @@ class StepConfig:
     fs_threshold: float = 1.7
     fs_splash: float = 0.4
     fs_min_neighbors: int = 8
-    fs_scan: bool = True
+    fs_scan: bool = False
     gamma: float = 0.0
     ops: bool = False
     ops_A: float = 2.0
