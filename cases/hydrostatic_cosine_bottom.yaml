@@ -38,7 +38,7 @@ stabilisation:
   # per step from round-off and the still tank blows up near t = 5 s (measured).
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true}
+  xsph: {enabled: true, walls: mirror}   # as measured for the tables (README)
 
 time:
   end: 10.0                # seed: t = 10 s

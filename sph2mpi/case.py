@@ -544,6 +544,7 @@ class XSPH(_Node):
     enabled: bool = _f(False, _Bool())
     epsilon: float = _f(0.05, _Real(ge=0, le=0.5))
     target: str = _f("velocity", _Str(("velocity", "advection"), what="XSPH target"))
+    walls: str = _f("none", _Str(("none", "mirror"), what="XSPH walls"))
 
 
 @dataclass(frozen=True)

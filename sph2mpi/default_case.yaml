@@ -118,6 +118,9 @@ stabilisation:
                            # advection: only the particles move with it (METHOD.md's choice), which
                            # leaves a projection mode below the free surface undamped (grows 0.24 %
                            # per step in a still tank, blow-up near t = 5 s); velocity | advection
+    walls: none            # none: smooth over fluid neighbours only; mirror: wall dummies take the
+                           # mirrored (no-slip) velocity, which in a dam break acts as a bed friction of
+                           # ~3 % of the bottom row's speed per step (its front slowed, measured); none | mirror
 
 # Time stepping (METHOD.md §5.1): dt = min of the four bounds below.
 time:

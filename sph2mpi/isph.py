@@ -60,6 +60,7 @@ class StepConfig:
     xsph: bool = False
     xsph_eps: float = 0.05
     xsph_target: str = "velocity"
+    xsph_walls: str = "none"
     cfl: float = 0.1
     viscous: float = 0.125
     gravity_wave: float = 0.25
@@ -225,13 +226,17 @@ class ISPH:
         v_adv = vnew[:n]
         if c.xsph:                                            # step 12 (XSPH)
             halo.refresh(vnew)
-            mirrored = vnew.copy()
-            mirrored[:n][wo] = -(shepard @ np.where(fluid[:, None], vnew, 0.0))[wo]
-            halo.refresh(mirrored)
             W = ops.interp
-            wsum = np.asarray(W.sum(axis=1)).ravel()
-            smooth = np.column_stack((W @ mirrored[:, 0] - wsum * vnew[:n, 0],
-                                      W @ mirrored[:, 1] - wsum * vnew[:n, 1]))
+            if c.xsph_walls == "mirror":   # dummies carry the mirrored (no-slip) velocity
+                others = vnew.copy()
+                others[:n][wo] = -(shepard @ np.where(fluid[:, None], vnew, 0.0))[wo]
+                halo.refresh(others)
+                wsum = np.asarray(W.sum(axis=1)).ravel()
+            else:                          # fluid neighbours only
+                others = np.where(fluid[:, None], vnew, 0.0)
+                wsum = W @ fluid.astype(float)
+            smooth = np.column_stack((W @ others[:, 0] - wsum * vnew[:n, 0],
+                                      W @ others[:, 1] - wsum * vnew[:n, 1]))
             v_adv = vnew[:n].copy()
             v_adv[fo] += c.xsph_eps * smooth[fo]
         P.v[:n] = v_adv if c.xsph and c.xsph_target == "velocity" else vnew[:n]

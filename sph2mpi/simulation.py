@@ -92,7 +92,7 @@ class Simulation:
             ops=st.ops.enabled, ops_A=st.ops.A, ops_R=st.ops.R, ops_n=st.ops.n,
             ops_max_shift=st.ops.max_shift, ds=st.ds.enabled, ds_d=st.ds.d_ds,
             xsph=st.xsph.enabled, xsph_eps=st.xsph.epsilon,
-            xsph_target=st.xsph.target, cfl=tm.cfl, viscous=tm.viscous,
+            xsph_target=st.xsph.target, xsph_walls=st.xsph.walls, cfl=tm.cfl, viscous=tm.viscous,
             gravity_wave=tm.gravity_wave, dt_max=tm.dt_max, fixed_dt=tm.fixed_dt)
         self.t = 0.0
         self.step_no = 0
