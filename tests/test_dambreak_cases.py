@@ -91,3 +91,20 @@ def test_quick_variant_runs_under_mpi(comm, tmp_path_factory, name):
         return
     sim.run(quiet=True)
     assert comm.allreduce(sim.particles.n_owned) == sim.n_particles
+
+
+def test_xsph_does_not_act_as_bed_friction(tmp_path):
+    """XSPH against the mirrored (no-slip) wall velocity pulls the bed row of a dam-break front
+    back every step; smoothing over fluid neighbours only (the default) does not. Quick Lobovsky
+    column (dx = 2.3 cm) at t = 0.25 s: the front runs measurably further (measured at dx = 1 cm,
+    t = 0.3 s: 1.191 m against 1.034 m; here 0.993 m against 0.929 m)."""
+    fronts = {}
+    for walls in ("none", "mirror"):
+        case = quick(CASES / "dambreak_lobovsky.yaml", tmp_path / walls)
+        case["stabilisation"]["xsph"]["walls"] = walls
+        sim = load_case(case)
+        sim.run(end=0.25, write=False, quiet=True)
+        P = sim.particles
+        low = (P.kind == 0) & (P.x[:, 1] < 0.05)
+        fronts[walls] = P.x[low, 0].max()
+    assert fronts["none"] > fronts["mirror"] + 0.03, fronts
