@@ -202,6 +202,26 @@ def analyse(runs, summaries):
         fig.tight_layout()
         fig.savefig(os.path.join(RESULTS, "dambreaks_lobovsky.png"), dpi=110)
         plt.close(fig)
+        probes = [k for k in g if k.startswith("P")]
+        if probes:                         # the measured pressure series are not available to us
+            fig, ax = plt.subplots(figsize=(9, 4))
+            scale = 1000 * 9.81 * LOBOVSKY_H
+            for k in probes:
+                ax.plot(g["time"] * np.sqrt(9.81 / LOBOVSKY_H), g[k] / scale, lw=0.8, label=k)
+            ax.set_xlabel("t sqrt(g/H)")
+            ax.set_ylabel("p / (rho g H) at the downstream wall")
+            ax.set_title("Lobovsky et al. 2014 wall sensors (heights 3, 15, 30, 80 mm): simulated",
+                         fontsize=9)
+            ax.legend(fontsize=7)
+            fig.tight_layout()
+            fig.savefig(os.path.join(RESULTS, "dambreaks_lobovsky_pressure.png"), dpi=110)
+            plt.close(fig)
+            for k in probes:
+                v = g[k]
+                rows.append({"case": "dambreak_lobovsky", "gauge": k,
+                             "reference": "none (peak p / rho g H)", "quantity": "wall pressure",
+                             "rmse": float(np.nanmax(v) / scale) if np.isfinite(v).any() else float("nan"),
+                             "points": int(np.isfinite(v).sum()), **info("dambreak_lobovsky")})
 
     # CADAM
     g = gauges_of(runs, "dambreak_cadam_bump")

@@ -21,10 +21,22 @@ def hydrostatic_error(P, transform, rho, gravity, level, dx):
             float(np.linalg.norm(p - offset) / np.linalg.norm(offset)))
 
 
-def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5):
-    """Water level at each gauge x (METHOD.md §9.3, our choice):
-    ``max{z_i : fluid, |x_i - x_G| <= dx, >= min_neighbors fluid neighbours} + dx/(2 alpha)``
-    (neighbours counted in analysis space within ``radius``); nan where no particle qualifies."""
+def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator="highest"):
+    """Water level at each gauge x (METHOD.md §9.3, our choice), from the fluid particles within
+    ``|x_i - x_G| <= dx`` that have at least ``min_neighbors`` fluid neighbours (analysis space,
+    within ``radius``), plus ``dx/(2 alpha)``:
+
+    * ``"highest"`` (default): the highest such particle (METHOD.md §9.3 as written);
+    * ``"column"``: the top of the column standing on the bed: walking up from the
+      lowest particle (which must lie within 2 dx of the bed, z_hat = 0 for every transform), the
+      first vertical gap wider than 2 dx (analysis space) ends it. A jet or a plunging breaker
+      passing above the water, which a wave probe does not see as water depth, is not counted.
+      Measured on the Lobovsky run (frames at 20 Hz): RMSE 0.042 H at H1 against 0.074 H with
+      "highest", but 0.20 H at H4 against 0.175 H (air entrained after the impact opens gaps).
+
+    nan where no particle qualifies (dry)."""
+    if estimator not in ("column", "highest"):
+        raise ValueError(f"unknown gauge estimator {estimator!r}; known: column, highest")
     f = P.kind[:P.n_owned] == FLUID
     x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
     out = np.full(len(gauges_x), np.nan)
@@ -39,9 +51,17 @@ def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5):
         counts = tree.query_ball_point(np.column_stack((x[near], zh[near])), radius,
                                        return_length=True) - 1
         ok = near[counts >= min_neighbors]
-        if ok.size:
+        if not ok.size:
+            continue
+        if estimator == "highest":
             i = ok[np.argmax(z[ok])]
-            out[k] = z[i] + dx / (2.0 * float(transform.alpha(x[i])))
+        else:
+            ok = ok[np.argsort(zh[ok], kind="stable")]
+            if zh[ok[0]] > 2.0 * dx:
+                continue                     # nothing standing on the bed: dry here
+            gaps = np.flatnonzero(np.diff(zh[ok]) > 2.0 * dx)
+            i = ok[gaps[0]] if gaps.size else ok[-1]
+        out[k] = z[i] + dx / (2.0 * float(transform.alpha(x[i])))
     return out
 
 

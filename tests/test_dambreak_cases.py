@@ -108,3 +108,27 @@ def test_xsph_does_not_act_as_bed_friction(tmp_path):
         low = (P.kind == 0) & (P.x[:, 1] < 0.05)
         fronts[walls] = P.x[low, 0].max()
     assert fronts["none"] > fronts["mirror"] + 0.03, fronts
+
+
+def test_gauge_estimators_on_a_column_with_a_jet_above():
+    """A 10-row column on the bed and a 3-row blob 5 dx above it (a jet): "highest" reads the
+    blob, "column" the column; nothing on the bed reads dry (nan) for "column"."""
+    from sph2mpi import diagnostics
+    from sph2mpi.particles import Particles
+    from sph2mpi.transforms import make_transform
+    dx = 0.01
+    xs, zs = np.meshgrid((np.arange(10) + 0.5) * dx, (np.arange(10) + 0.5) * dx, indexing="ij")
+    col = np.column_stack((xs.ravel(), zs.ravel()))
+    jx, jz = np.meshgrid((np.arange(10) + 0.5) * dx, (np.arange(3) + 15.5) * dx, indexing="ij")
+    jet = np.column_stack((jx.ravel(), jz.ravel()))
+    for pts, want_high, want_col in ((np.vstack((col, jet)), 0.18, 0.10), (jet, 0.18, np.nan)):
+        n = len(pts)
+        P = Particles(pts, np.zeros((n, 2)), np.zeros(n), np.zeros(n, dtype=np.int8),
+                      np.arange(n), np.full(n, dx * dx))
+        T = make_transform("identity")
+        high = diagnostics.water_levels(P, T, [0.05], dx, 3 * dx, estimator="highest")[0]
+        colm = diagnostics.water_levels(P, T, [0.05], dx, 3 * dx, estimator="column")[0]
+        assert high == pytest.approx(want_high, abs=1e-9)
+        assert (np.isnan(colm) and np.isnan(want_col)) or colm == pytest.approx(want_col, abs=1e-9)
+    with pytest.raises(ValueError, match="unknown gauge estimator"):
+        diagnostics.water_levels(P, T, [0.05], dx, 3 * dx, estimator="max")
