@@ -5,6 +5,9 @@
     ./run bench validate_dambreaks --report            # tables and plots from finished runs only
     ./run bench validate_dambreaks --quick             # the quick variants (a smoke test)
 
+An interrupted run (no summary yet, frames on disk) is continued with ``--restart`` the next time
+(its wall time so far is not known then; only the new segment's is added).
+
 Cases (``cases/``): the seed's triangular sill (proposed: bottom-fitted ellipsoidal alpha = 2; and
 conventional: bottom-fitted alpha = 1), the CADAM 38 m flume with its 0.4 m bump, Lobovsky et al.
 (2014) H = 0.3 m. Each runs with ``mpirun -n --ranks python -m sph2mpi CASE.yaml`` into
@@ -115,6 +118,10 @@ def run_case(name, ranks, runs, quick, fresh):
         with open(summary_path) as f:
             return json.load(f)
     os.makedirs(out, exist_ok=True)
+    if fresh:
+        for stale in (name + ".h5", name + ".xdmf", name + "_gauges.csv", "segments.json"):
+            if os.path.exists(os.path.join(out, stale)):
+                os.remove(os.path.join(out, stale))
     import yaml
     from sph2mpi.case import parse_case
     case = parse_case(os.path.join(ROOT, "cases", name + ".yaml"), quick=quick).to_dict()
@@ -122,8 +129,14 @@ def run_case(name, ranks, runs, quick, fresh):
     case_path = os.path.join(out, name + ".yaml")
     with open(case_path, "w") as f:
         yaml.safe_dump(case, f, sort_keys=False)
+    h5 = os.path.join(out, name + ".h5")
+    resume = []
+    if not fresh and os.path.exists(h5):          # an interrupted run: continue it (--restart)
+        from sph2mpi.output import read_frames
+        if read_frames(h5, last=True):
+            resume = ["--restart", h5]
     cmd = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if ranks > 2 else []) + \
-        [sys.executable, "-m", "sph2mpi", case_path]
+        [sys.executable, "-m", "sph2mpi", case_path] + resume
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
            "OMP_NUM_THREADS": "1"}
     print(f"[validate] {' '.join(cmd)}", flush=True)
@@ -131,19 +144,24 @@ def run_case(name, ranks, runs, quick, fresh):
     p = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     tail = (p.stdout.strip().splitlines() or [""])[-1]
-    summary = {"case": name, "ranks": ranks, "wall_s": wall, "exit": p.returncode,
+    previous = 0.0
+    seg_path = os.path.join(out, "segments.json")
+    if resume and os.path.exists(seg_path):
+        with open(seg_path) as f:
+            previous = sum(json.load(f))
+    summary = {"case": name, "ranks": ranks, "wall_s": wall + previous, "exit": p.returncode,
+               "restarted": bool(resume),
                "dx": case["resolution"]["dx"], "quick": quick, "message": tail,
                "stderr": p.stderr.strip()[-2000:]}
     m = re.search(r"\((\d+) steps", tail)
     summary["steps"] = int(m.group(1)) if m else None
     from sph2mpi.output import read_frames
-    h5 = os.path.join(out, name + ".h5")
     if os.path.exists(h5):
         last = read_frames(h5, last=True)
         if last:
             summary["t_end"] = last[0]["time"]
             summary["particles"] = int(len(last[0]["id"]))
-    with open(summary_path, "w") as f:
+    with open(summary_path if p.returncode != 137 else summary_path + ".partial", "w") as f:
         json.dump(summary, f, indent=1)
     print(f"[validate] {name}: exit {p.returncode}, {wall:.0f} s, {tail}", flush=True)
     if p.returncode:
