@@ -170,9 +170,11 @@ def run_case(name, ranks, runs, quick, fresh):
 
 
 def gauges_of(runs, name):
+    """The gauge series of a finished run (one with a summary), else None."""
     from sph2mpi.output import read_gauges
     path = os.path.join(runs, name, name + "_gauges.csv")
-    return read_gauges(path) if os.path.exists(path) else None
+    done = os.path.exists(os.path.join(runs, name, "summary.json"))
+    return read_gauges(path) if done and os.path.exists(path) else None
 
 
 def bed_at(name, x):
@@ -312,7 +314,7 @@ def pressure_snapshot(runs, variants, t_snap, path):
     fig, axes = plt.subplots(len(variants), 1, figsize=(12, 2.6 * len(variants)))
     for ax, (n, lab) in zip(np.atleast_1d(axes), variants):
         h5 = os.path.join(runs, n, n + ".h5")
-        if not os.path.exists(h5):
+        if not (os.path.exists(h5) and os.path.exists(os.path.join(runs, n, "summary.json"))):
             ax.set_axis_off()
             continue
         with h5py.File(h5, "r") as f:
