@@ -18,25 +18,15 @@ from sph2mpi.case import CaseError
 from sph2mpi.output import read_frames, read_gauges
 from sph2mpi.simulation import load_case
 
+import scenes
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def dam_over_bump(out, end=0.4, name="bump"):
-    """A 20 x 20 cm column released over a 4 cm bump in an 80 cm tank (dx = 2 cm)."""
-    return {
-        "name": name,
-        "domain": {"x_min": 0.0, "x_max": 0.8, "z_top": 0.4},
-        "resolution": {"dx": 0.02},
-        "transform": {"kind": "bottom_fitted",
-                      "bottom": {"kind": "piecewise_linear", "smooth_width": 0.06,
-                                 "points": [[0.3, 0.0], [0.45, 0.04], [0.6, 0.0]]}},
-        "fluid": [{"x": [0.0, 0.2], "level": 0.2}],
-        "stabilisation": {"gamma": 0.01, "ops": {"enabled": True}, "ds": {"enabled": True},
-                          "xsph": {"enabled": True}},
-        "time": {"end": end},
-        "output": {"directory": str(out), "interval": 0.02, "gauges": [{"name": "G1", "x": 0.5}]},
-        "parallel": {"rebalance_every": 20, "max_imbalance": 0.05},
-    }
+    return scenes.dam_over_bump(out, name=name, time={"end": end},
+                                output={"directory": str(out), "interval": 0.02,
+                                        "gauges": [{"name": "G1", "x": 0.5}]})
 
 
 def cli(*args, **kw):
