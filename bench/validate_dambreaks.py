@@ -6,7 +6,7 @@
     ./run bench validate_dambreaks --quick             # the quick variants (a smoke test)
 
 An interrupted run (no summary yet, frames on disk) is continued with ``--restart`` the next time
-(its wall time so far is not known then; only the new segment's is added).
+(the summary's wall time is then that of the last segment only, marked ``restarted``).
 
 Cases (``cases/``): the seed's triangular sill (proposed: bottom-fitted ellipsoidal alpha = 2; and
 conventional: bottom-fitted alpha = 1), the CADAM 38 m flume with its 0.4 m bump, Lobovsky et al.
@@ -119,7 +119,7 @@ def run_case(name, ranks, runs, quick, fresh):
             return json.load(f)
     os.makedirs(out, exist_ok=True)
     if fresh:
-        for stale in (name + ".h5", name + ".xdmf", name + "_gauges.csv", "segments.json"):
+        for stale in (name + ".h5", name + ".xdmf", name + "_gauges.csv"):
             if os.path.exists(os.path.join(out, stale)):
                 os.remove(os.path.join(out, stale))
     import yaml
@@ -144,12 +144,7 @@ def run_case(name, ranks, runs, quick, fresh):
     p = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     tail = (p.stdout.strip().splitlines() or [""])[-1]
-    previous = 0.0
-    seg_path = os.path.join(out, "segments.json")
-    if resume and os.path.exists(seg_path):
-        with open(seg_path) as f:
-            previous = sum(json.load(f))
-    summary = {"case": name, "ranks": ranks, "wall_s": wall + previous, "exit": p.returncode,
+    summary = {"case": name, "ranks": ranks, "wall_s": wall, "exit": p.returncode,
                "restarted": bool(resume),
                "dx": case["resolution"]["dx"], "quick": quick, "message": tail,
                "stderr": p.stderr.strip()[-2000:]}
@@ -161,7 +156,7 @@ def run_case(name, ranks, runs, quick, fresh):
         if last:
             summary["t_end"] = last[0]["time"]
             summary["particles"] = int(len(last[0]["id"]))
-    with open(summary_path if p.returncode != 137 else summary_path + ".partial", "w") as f:
+    with open(summary_path, "w") as f:
         json.dump(summary, f, indent=1)
     print(f"[validate] {name}: exit {p.returncode}, {wall:.0f} s, {tail}", flush=True)
     if p.returncode:
