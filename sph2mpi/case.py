@@ -49,6 +49,7 @@ __all__ = [
 #: the operator sets of METHOD.md §2.6 (seed Table 1)
 SCHEMES = ("proposed", "conventional")
 MOMENTS = ("analysis", "real")
+PARTICLE_MASS = ("constant", "analysis_volume")
 #: particle fields an output frame may hold
 OUTPUT_FIELDS = ("position", "velocity", "pressure", "kind", "id", "volume", "free_surface",
                  "analysis_position")
@@ -482,12 +483,35 @@ class TransformSpec(_Node):
 
 
 @dataclass(frozen=True)
+class Wave(_Node):
+    """An initial wave over a fluid region (:mod:`sph2mpi.waves`): ``kind: none`` or
+    ``solitary`` with crest ``height`` [m] above the level at ``x0`` [m], moving to ``direction``
+    +1 (towards +x) or -1."""
+
+    kind: str = _f("none", _Str(("none", "solitary"), what="wave"))
+    height: float | None = _f(None, _Real(gt=0, optional=True))
+    x0: float | None = _f(None, _Real(optional=True))
+    direction: int = _f(1, _Int(ge=-1, le=1))
+
+    def _check(self, path):
+        if self.kind == "none":
+            return
+        for key in ("height", "x0"):
+            if getattr(self, key) is None:
+                _fail(_join(path, key), f"required by wave kind {self.kind!r}")
+        if self.direction == 0:
+            _fail(_join(path, "direction"), "must be 1 (towards +x) or -1", got=0)
+
+
+@dataclass(frozen=True)
 class FluidRegion(_Node):
-    """Water at rest from the bed ``h(x)`` up to the real ``level`` [m] for ``x0 <= x <= x1``."""
+    """Water from the bed ``h(x)`` up to the real ``level`` [m] for ``x0 <= x <= x1``, at rest or
+    with a uniform ``velocity``, plus an optional initial ``wave``."""
 
     x: tuple[float, float] = _f(MISSING, _Pair())
     level: float = _f(MISSING, _Real())
     velocity: tuple[float, float] = _f((0.0, 0.0), _Pair())
+    wave: Wave = _f(Wave(), _Section(Wave))
 
     def _check(self, path):
         if not self.x[0] < self.x[1]:
@@ -511,6 +535,7 @@ class FreeSurface(_Node):
     splash: float = _f(0.4, _Real(ge=0))
     min_neighbors: int = _f(8, _Int(ge=0))
     scan: bool = _f(False, _Bool())
+    pressure: str = _f("zero", _Str(("zero", "half_cell"), what="free-surface pressure"))
 
     def _check(self, path):
         if not self.splash < self.threshold:
@@ -658,6 +683,7 @@ class Case(_Node):
     physics: Physics = _f(Physics(), _Section(Physics))
     scheme: str = _f("proposed", _Str(SCHEMES, what="scheme"))
     moments: str = _f("real", _Str(MOMENTS, what="moments"))
+    particle_mass: str = _f("constant", _Str(PARTICLE_MASS, what="particle mass"))
     free_surface: FreeSurface = _f(FreeSurface(), _Section(FreeSurface))
     stabilisation: Stabilisation = _f(Stabilisation(), _Section(Stabilisation))
     time: Time = _f(Time(), _Section(Time))
@@ -693,6 +719,19 @@ class Case(_Node):
                       f"(bed from {h.min():g} to {h.max():g})", got=region.level)
             if not region.level < d.z_top:
                 _fail(f"{rpath}.level", f"must be below domain.z_top = {d.z_top:g}", got=region.level)
+            wave = region.wave
+            if wave.kind != "none":
+                if not x0 <= wave.x0 <= x1:
+                    _fail(f"{rpath}.wave.x0", f"outside the region x = [{x0:g}, {x1:g}]", got=wave.x0)
+                depth = region.level - float(bed.h(np.array([wave.x0]))[0])
+                if not depth > 0:
+                    _fail(f"{rpath}.wave.x0", "the bed is above the level there (no depth for the wave)",
+                          got=wave.x0)
+                if not region.level + wave.height < d.z_top:
+                    _fail(f"{rpath}.wave.height", f"crest above domain.z_top = {d.z_top:g}",
+                          got=wave.height)
+            if self.transform.kind == "sigma":
+                _check_sigma(self.transform, xs, h, region.level, rpath)
             spans.append((x0, x1, i))
         spans.sort()
         for (a0, a1, i), (b0, b1, j) in zip(spans, spans[1:]):
@@ -710,6 +749,43 @@ class Case(_Node):
             if not bed.h(np.array([probe.x]))[0] <= probe.z <= d.z_top:
                 _fail(f"output.probes[{i}].z", "probe below the bed or above domain.z_top",
                       got=probe.z, allowed=f"bed {bed.h(np.array([probe.x]))[0]:g} <= z <= {d.z_top:g}")
+
+
+#: the measured stability envelope the sigma map must stay in (README, "Stability at the extremes"):
+#: the proposed scheme's still ellipsoidal tank is stable to alpha = 4, the cosine bed to
+#: max |s| = max |h'| = 1.0 (R = 8 cm, Lx = 50 cm); both at t = 10 s (bench/paper_hydrostatics.py)
+SIGMA_ALPHA_MAX = 4.0
+SIGMA_SLOPE_MAX = 1.0
+
+
+def _check_sigma(spec, xs, h, level, rpath):
+    """Refuse a sigma map (METHOD.md §8) that cannot hold the fluid of a region: water where the
+    depth cap acts (the capped map's kink puts a delta into c0, §8 item 4), alpha = H_hat / D or
+    the bed's s = alpha h' beyond the measured envelope."""
+    p = spec.params
+    wet = level > h
+    if not np.any(wet):
+        return
+    xw, D = xs[wet], p["eta0"] - h[wet]
+    k = int(np.argmin(D))
+    if D[k] < p["D_min"]:
+        _fail("transform.D_min", f"{rpath} holds water at x = {xw[k]:g} m, where the map's depth "
+              f"eta0 - h = {D[k]:.4g} m is below D_min and the map is capped (its kink is not "
+              f"represented); lower D_min below {D[k]:.4g} m or raise transform.eta0 "
+              f"(the map's reference level may lie above the water)", got=p["D_min"])
+    alpha = p["H_hat"] / D
+    k = int(np.argmax(alpha))
+    if alpha[k] > SIGMA_ALPHA_MAX:
+        _fail("transform.H_hat", f"alpha = H_hat / (eta0 - h) reaches {alpha[k]:.3g} at x = "
+              f"{xw[k]:g} m in {rpath}; the measured stable range ends at alpha = "
+              f"{SIGMA_ALPHA_MAX:g}: lower H_hat below {SIGMA_ALPHA_MAX * D[k]:.4g} m (fewer rows) "
+              f"or raise transform.eta0", got=p["H_hat"])
+    slope = alpha * np.abs(spec.build_bottom().dh(xw))
+    k = int(np.argmax(slope))
+    if slope[k] > SIGMA_SLOPE_MAX:
+        _fail("transform.bottom", f"the map's bed slope s = alpha h' reaches {slope[k]:.3g} at "
+              f"x = {xw[k]:g} m in {rpath}; the measured stable range ends at |s| = "
+              f"{SIGMA_SLOPE_MAX:g} (a gentler bed, or a smaller H_hat)")
 
 
 # --------------------------------------------------------------------------------------------------

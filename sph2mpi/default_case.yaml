@@ -81,6 +81,14 @@ scheme: proposed
 #             against 1.2e-2 and 1.6e-2 m/s with "analysis" (both with free_surface.scan; bench/paper_hydrostatics.py).
 moments: real
 
+# What a particle keeps when alpha varies along x (sigma, METHOD.md §8 item 2; for a constant alpha both
+# are the same):
+#   constant         its mass m = rho0 V_hat / alpha(x) at t = 0 (Lagrangian, METHOD.md §8 (b)); its analysis
+#                    volume follows V_hat = alpha(x) m / rho0 as it moves. Mass is conserved exactly.
+#   analysis_volume  its analysis volume V_hat (§8 (a)); its mass rho0 V_hat / alpha(x) changes as it moves.
+#                    The fluid volume drifts: -2.3e-3 after 1 s in cases/sigma_solitary_wave.yaml (measured).
+particle_mass: constant
+
 # Free-surface detection by the analysis-space position divergence d = div_hat r_hat (METHOD.md §6.2):
 # interior ~2.0, top row ~1.24, second row ~1.82.
 free_surface:
@@ -96,6 +104,13 @@ free_surface:
   # dx = 1 cm, t = 0.7 s) it un-flagged surface particles of the broken front and the fluid pressure
   # reached -3.1 / +8.0 kPa, against -0.39 / +1.5 kPa without it (measured).
   scan: false
+  # Dirichlet value of the free-surface particles (not splash particles, which keep p = 0):
+  #   zero       p = 0 (the seed's condition); the pressure surface then lies half a real cell,
+  #              dx / (2 alpha), below the water surface
+  #   half_cell  p = rho g dx / (2 alpha(x)), the hydrostatic pressure at the top particle's depth.
+  #              Needed when alpha varies along x (sigma): with zero the pressure surface tilts with
+  #              1/alpha and drives a current (cases/sigma_lake_at_rest.yaml: 0.023 m/s after 1 s).
+  pressure: zero
 
 # Stabilisation: every item is OFF unless the case asks for it (model only what the scene requires).
 stabilisation:

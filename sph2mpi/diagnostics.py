@@ -91,9 +91,14 @@ def pressure_probes(P, transform, points, kernel, h, min_fill=0.1):
 
 
 def fluid_volume(P, transform):
-    """Real fluid area ``sum V_hat / alpha`` (METHOD.md §3.4)."""
+    """Real fluid area ``sum V_hat / alpha`` of the owned fluid particles (METHOD.md §3.4)."""
     f = P.kind[:P.n_owned] == FLUID
-    return float(np.sum(transform.volume_real(P.x[:P.n_owned][f, 0], P.vol[:P.n_owned][f])))
+    return fluid_volume_of(P.x[:P.n_owned][f, 0], P.vol[:P.n_owned][f], transform)
+
+
+def fluid_volume_of(x, vol_hat, transform):
+    """Real fluid area ``sum_i V_hat_i / alpha(x_i)`` (METHOD.md §3.4) of particles at ``x``."""
+    return float(np.sum(transform.volume_real(np.asarray(x, dtype=float), vol_hat)))
 
 
 def max_speed(P):

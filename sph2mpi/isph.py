@@ -28,6 +28,16 @@ class UnstableRun(RuntimeError):
     """The run went unstable; the message says where (particle, position) and when (step, time)."""
 
 
+def surface_pressure(c, x):
+    """Dirichlet value of a free-surface particle under ``free_surface.pressure: half_cell``:
+    ``p_i = rho0 g dx_hat / (2 alpha(x_i))``, the hydrostatic pressure half a real cell below the
+    surface, where the column-fitted layout puts the top particle (METHOD.md §6.2, §6.3). With
+    ``p = 0`` (``zero``, the seed's condition) the pressure surface sits that depth below the water
+    surface; under an x-dependent alpha (sigma, METHOD.md §8) the depth varies along x, the pressure
+    surface tilts and drives a current (0.023 m/s after 1 s in cases/sigma_lake_at_rest.yaml)."""
+    return c.rho * c.gravity * c.dx / (2.0 * np.broadcast_to(c.transform.alpha(x), np.shape(x)))
+
+
 @dataclass(frozen=True)
 class StepConfig:
     """Everything a step needs (built from the case by :mod:`sph2mpi.simulation`)."""
@@ -45,10 +55,12 @@ class StepConfig:
     gravity: float
     scheme: str = "proposed"
     moments: str = "real"
+    particle_mass: str = "constant"
     fs_threshold: float = 1.7
     fs_splash: float = 0.4
     fs_min_neighbors: int = 8
     fs_scan: bool = False
+    fs_pressure: str = "zero"
     gamma: float = 0.0
     ops: bool = False
     ops_A: float = 2.0
@@ -209,6 +221,8 @@ class ISPH:
         rhs[interior] = (c.rho / dt * div + gamma * c.rho * (1.0 - number_density / self.n0)
                          / dt ** 2)[interior]
         rhs[wall_rows] = (c.rho * c.gravity * (shepard @ z - z[:n]))[wall_rows]
+        if c.fs_pressure == "half_cell":
+            rhs[surface & ~splash] = surface_pressure(c, x[:n])[surface & ~splash]
         indptr, cols, data = sort_rows(nl.indptr, halo.ppe_rows[nl.indices], data)
         P.p[:n] = self.solver.solve(indptr, cols, data, rhs, P.p[:n], n_global=halo.n_global,
                                     step=step_no, time=t)
@@ -241,10 +255,13 @@ class ISPH:
             v_adv[fo] += c.xsph_eps * smooth[fo]
         P.v[:n] = v_adv if c.xsph and c.xsph_target == "velocity" else vnew[:n]
         # position update in real space (step 13)
+        alpha_before = T.alpha(x[:n].copy())
         P.x[:n][fo] += dt * v_adv[fo]
         if c.ops:                                             # step 14
             self._shift(P, fluid, dt, surface_all, splash_all, halo)
         self._reflect(P, fluid[:n])
+        if c.particle_mass == "constant":   # V_hat = alpha(x) m / rho0 (METHOD.md §8 item 2 (b))
+            P.vol[:n][fo] *= (T.alpha(x[:n]) / alpha_before)[fo]
         self._check(P, fo, t + dt, step_no, halo)
         speed = halo.max(float(np.sqrt(np.max(np.sum(P.v[:n][fo] ** 2, axis=1), initial=0.0))))
         t_end = perf_counter()

@@ -32,12 +32,15 @@ from .particles import FLUID, WALL, Particles
 
 @dataclass(frozen=True)
 class Region:
-    """Water from the bed up to the real level ``level`` for ``x0 <= x < x1``, initial velocity."""
+    """Water from the bed up to the real level ``level`` for ``x0 <= x < x1``, initial velocity;
+    ``wave`` (optional) adds its ``eta(x)`` to the level and its ``velocity(x, z)`` to the
+    particles' (e.g. a :class:`sph2mpi.waves.SolitaryWave` bound to the bed)."""
 
     x0: float
     x1: float
     level: float
     velocity: tuple = (0.0, 0.0)
+    wave: object = None
 
 
 def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions,
@@ -65,7 +68,11 @@ def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions,
         start = base + np.cumsum(n) - n
         base += int(n.sum())
         sel = (cols >= lo) & (cols < hi)
-        fluid.append(_fluid_particles(cols[sel], zs[sel], n[sel], start[sel], dx, r.velocity))
+        f = _fluid_particles(cols[sel], zs[sel], n[sel], start[sel], dx, r.velocity)
+        if r.wave is not None:
+            u, w = r.wave.velocity(f[0], transform.to_real(f[0], f[1]))
+            f = f[:3] + (f[3] + np.column_stack((u, w)),) + f[4:]
+        fluid.append(f)
     if base == 0:
         raise ValueError("the fluid regions hold no particle at this resolution (every column "
                          "is shallower than dx/2 in analysis space)")
@@ -97,7 +104,8 @@ def column_weights(transform, x_min, x_max, dx, regions):
 def _region_columns(transform, xc, dx, region):
     """Columns of a region with at least one particle: centres, analysis surface, counts."""
     cols = xc[(xc >= region.x0) & (xc < region.x1)]
-    zs = transform.to_analysis(cols, np.full_like(cols, region.level))
+    level = region.level + (0.0 if region.wave is None else region.wave.eta(cols))
+    zs = transform.to_analysis(cols, np.broadcast_to(level, cols.shape))
     n = np.where(zs > 0.0, np.rint(zs / dx), 0).astype(np.int64)
     keep = n > 0
     return cols[keep], zs[keep], n[keep]
@@ -114,7 +122,7 @@ def _fluid_particles(cols, zs, n, gid_start, dx, velocity):
     zhat = np.where(three & (kk == 0), 0.5 * dx, zhat)
     zhat = np.where(three & (kk == nn - 1), zc - 0.5 * dx, zhat)
     cell = np.where(three & ((kk == 0) | (kk == nn - 1)), dx, mc)
-    vel = np.broadcast_to(np.asarray(velocity, dtype=float), (total, 2))
+    vel = np.broadcast_to(np.asarray(velocity, dtype=float), (total, 2)).copy()
     return cols[col], zhat, dx * cell, vel, gid_start[col] + k
 
 

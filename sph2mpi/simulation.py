@@ -23,6 +23,7 @@ from .parallel import SlabDecomposition
 from .ppe import PPEError, PressureSolver
 from .particles import FLUID, Particles
 from .scene import Region, build_scene, column_weights
+from .waves import SolitaryWave
 
 
 #: fields every frame holds, whatever ``output.fields`` asks for: what a restart reads
@@ -69,7 +70,9 @@ class Simulation:
                                          self.kernel.support_radius(self.h) + self.dx)
         except ValueError as exc:
             raise CaseError(f"domain/resolution: {exc}") from None
-        regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity)) for r in case.fluid]
+        regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity),
+                          _wave(r, case.transform.build_bottom(), case.physics.gravity))
+                   for r in case.fluid]
         try:
             xc, weight = column_weights(self.transform, d.x_min, d.x_max, self.dx, regions)
             self.dec.set_edges_by_weight(xc + 0.5 * self.dx, weight)
@@ -87,8 +90,8 @@ class Simulation:
             transform=self.transform, kernel=self.kernel, dx=self.dx, h=self.h,
             x_min=d.x_min, x_max=d.x_max, z_top=d.z_top, wall_layers=res.n_wall_layers,
             rho=case.physics.rho, nu=case.physics.nu, gravity=case.physics.gravity,
-            scheme=case.scheme, moments=case.moments, fs_threshold=fs.threshold, fs_splash=fs.splash,
-            fs_min_neighbors=fs.min_neighbors, fs_scan=fs.scan, gamma=st.gamma,
+            scheme=case.scheme, moments=case.moments, particle_mass=case.particle_mass, fs_threshold=fs.threshold, fs_splash=fs.splash,
+            fs_min_neighbors=fs.min_neighbors, fs_scan=fs.scan, fs_pressure=fs.pressure, gamma=st.gamma,
             ops=st.ops.enabled, ops_A=st.ops.A, ops_R=st.ops.R, ops_n=st.ops.n,
             ops_max_shift=st.ops.max_shift, ds=st.ds.enabled, ds_d=st.ds.d_ds,
             xsph=st.xsph.enabled, xsph_eps=st.xsph.epsilon,
@@ -219,7 +222,12 @@ class Simulation:
         kind, vol = frame["kind"][order][P.gid], frame["volume"][order][P.gid]
         if not np.array_equal(kind, P.kind):
             return f"--restart: {path}: particle kinds differ from this case's scene"
-        if not np.allclose(vol, P.vol, rtol=1e-12, atol=0.0):
+        if self.case.particle_mass == "constant":     # compare the real volumes V_hat / alpha(x)
+            x = frame["position"][order][P.gid, 0]
+            vol, ref = self.transform.volume_real(x, vol), self.transform.volume_real(P.x[:, 0], P.vol)
+        else:
+            ref = P.vol
+        if not np.allclose(vol, ref, rtol=1e-10, atol=0.0):
             return f"--restart: {path}: particle volumes differ from this case's scene"
         return None
 
@@ -258,9 +266,14 @@ class Simulation:
             local["rank"] = np.full(n, self.dec.rank, dtype=np.int32)
         return self.dec.gather(local, P.gid[:n])          # rank 0: sorted by global id
 
-    def _frame_attrs(self, next_frame, next_gauge):
-        """What a restart needs besides the fields: the schedule and the slabs."""
-        attrs = {"n_ranks": self.dec.size, "next_frame": float(next_frame)}
+    def _frame_attrs(self, next_frame, next_gauge, fields):
+        """What a restart needs besides the fields (the schedule and the slabs), and the real
+        fluid volume ``sum V_hat / alpha(x)`` (METHOD.md §3.4; it drifts when alpha varies along
+        x, §8 item 2) from the gathered ``fields``."""
+        f = fields["kind"] == FLUID
+        attrs = {"n_ranks": self.dec.size, "next_frame": float(next_frame),
+                 "fluid_volume": diagnostics.fluid_volume_of(fields["position"][f, 0],
+                                                            fields["volume"][f], self.transform)}
         if next_gauge is not None:
             attrs["next_gauge"] = float(next_gauge)
         if self.dec.size > 1:
@@ -361,7 +374,7 @@ class Simulation:
                         fields = self.fields()
                         if writer is not None:
                             writer.write_frame(self.t, self.step_no, fields,
-                                               attrs=self._frame_attrs(next_frame, next_gauge))
+                                               attrs=self._frame_attrs(next_frame, next_gauge, fields))
                     frames += 1
                 done = self.t >= end - 1e-12 or (max_steps is not None and
                                                  self.step_no - steps0 >= max_steps)
@@ -379,7 +392,7 @@ class Simulation:
                 fields = self.fields()
                 if writer is not None:
                     writer.write_frame(self.t, self.step_no, fields,
-                                       attrs=self._frame_attrs(next_frame, next_gauge))
+                                       attrs=self._frame_attrs(next_frame, next_gauge, fields))
                 frames += 1
         except (UnstableRun, PPEError) as exc:
             if write:                           # the state the failing step left, at its time
@@ -415,6 +428,15 @@ class Simulation:
                 f"KSP {info.ksp_iterations}  |v|max {info.max_speed:.2e} m/s  "
                 f"{rate:.3g} particle-steps/s  ETA {eta}"
                 + (f"  imbalance {100 * self.imbalance:.0f}%" if self.dec.size > 1 else ""))
+
+
+def _wave(region, bed, gravity):
+    """The region's initial wave over the bed (``Region.wave``), or None."""
+    w = region.wave
+    if w.kind == "none":
+        return None
+    return SolitaryWave(H=w.height, d=region.level - float(bed.h(np.array([w.x0]))[0]), x0=w.x0,
+                        bottom=bed, direction=w.direction, gravity=gravity)
 
 
 def _hms(seconds):

@@ -334,14 +334,15 @@ def test_case_runs_five_steps(five_steps, name):
     p = last["pressure"][fluid]
     assert np.all(np.isfinite(last["pressure"]))
     speed = np.linalg.norm(last["velocity"], axis=1)
-    still = name.startswith("hydrostatic")
+    still = name.startswith("hydrostatic") or "at_rest" in name
     # a released column's top corner accelerates at several g at first (0.58 m/s after 5 steps
     # of 2.5 ms in the CADAM reservoir at alpha = 1, measured): bound dam breaks by free fall
     vmax = 0.1 if still else np.sqrt(2 * sim.case.physics.gravity * sim.case.fluid[0].level)
     assert speed.max() < vmax and summary.max_speed < vmax
     # near hydrostatic: the deepest particle carries about rho g (eta0 - z), no big suction
     rho, g = sim.case.physics.rho, sim.case.physics.gravity
-    eta0 = sim.case.fluid[0].level
+    wave = sim.case.fluid[0].wave        # an initial wave: its crest stands above the level
+    eta0 = sim.case.fluid[0].level + (wave.height if wave.kind != "none" else 0.0)
     deepest = last["position"][fluid, 1].min()
     # a released dam-break column loses its hydrostatic pressure at once near the front
     # (measured: 8 % below at the deepest particle of the Lobovsky column after 5 steps)

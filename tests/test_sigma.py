@@ -1,0 +1,150 @@
+"""sigma-coordinate particles (METHOD.md §8, issue 7): the lake at rest stays at rest, the
+particle mass choices conserve what they claim, the solitary wave's initial state, and a case the
+map cannot hold is refused with a message naming the key."""
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from sph2mpi.bottoms import Flat, PiecewiseLinear
+from sph2mpi.case import CaseError, parse_case
+from sph2mpi.diagnostics import fluid_volume
+from sph2mpi.simulation import load_case
+from sph2mpi.waves import SolitaryWave
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+
+
+def raw(name):
+    data = yaml.safe_load((CASES / f"{name}.yaml").read_text())
+    data.pop("quick", None)
+    return data
+
+
+def lake(tmp_path, **free_surface):
+    """The shipped lake at rest at dx = 5 cm (5 rows per column), in-process."""
+    data = raw("sigma_lake_at_rest")
+    data["resolution"]["dx"] = 0.05
+    data["transform"]["H_hat"] = 0.25
+    data["free_surface"] = dict(data.get("free_surface", {}), **free_surface)
+    data["output"] = {"directory": str(tmp_path), "interval": 10.0}
+    return load_case(data)
+
+
+def hydrostatic_errors(sim):
+    P = sim.particles
+    f = P.kind[:P.n_owned] == 0
+    z, p = P.x[:P.n_owned][f, 1], P.p[:P.n_owned][f]
+    exact = 1000.0 * 9.81 * (0.5 - z)
+    return float(np.linalg.norm(p - exact) / np.linalg.norm(exact))
+
+
+def test_lake_at_rest_stays_at_rest_with_the_half_cell_surface_pressure(tmp_path):
+    # issue 7 bounds: |v| < 1e-3 sqrt(g D_max) = 2.2 mm/s and pressure error < 1 % (here at
+    # 0.3 s and dx = 5 cm; the shipped case at 10 s is in bench/sigma_savings.py's notes)
+    sim = lake(tmp_path, pressure="half_cell")
+    rows = np.bincount(np.rint(sim.particles.x[sim.particles.kind == 0, 0] / 0.05 - 0.5).astype(int))
+    assert rows.min() == rows.max() == 5            # the same row count at 0.5 m and 0.1 m depth
+    summary = sim.run(end=0.3, quiet=True)
+    bound = 1e-3 * np.sqrt(9.81 * 0.5)
+    assert summary.max_speed < 1e-3 * bound
+    assert hydrostatic_errors(sim) < 1e-3
+
+
+def test_lake_at_rest_with_p_zero_on_the_surface_drifts(tmp_path):
+    # the seed's p = 0 puts the pressure surface dx / (2 alpha(x)) below the water: it tilts and
+    # drives a current that the half-cell value removes
+    sim = lake(tmp_path, pressure="zero")
+    summary = sim.run(end=0.3, quiet=True)
+    assert summary.max_speed > 1e-3 * np.sqrt(9.81 * 0.5)
+
+
+@pytest.mark.parametrize("mass, conserved", [("constant", True), ("analysis_volume", False)])
+def test_particle_mass_choice_and_fluid_volume(tmp_path, mass, conserved):
+    data = parse_case(CASES / "sigma_solitary_wave.yaml", quick=True).to_dict()
+    data["particle_mass"] = mass
+    data["output"]["directory"] = str(tmp_path)
+    sim = load_case(data)
+    v0 = fluid_volume(sim.particles, sim.transform)
+    sim.run(max_steps=40, write=False, quiet=True)
+    drift = abs(fluid_volume(sim.particles, sim.transform) / v0 - 1.0)
+    if conserved:          # V_hat follows alpha(x): the real volume V_hat / alpha is unchanged
+        assert drift < 1e-12
+    else:                  # V_hat fixed: the wave moves particles onto the slope, volume is lost
+        assert drift > 1e-7
+
+
+def test_restart_of_a_sigma_run_with_moving_analysis_volumes(tmp_path):
+    data = parse_case(CASES / "sigma_solitary_wave.yaml", quick=True).to_dict()
+    data["output"].update(directory=str(tmp_path), interval=0.01)
+    sim = load_case(data)
+    sim.run(max_steps=15, quiet=True)
+    moved = sim.particles.vol.copy()
+    again = load_case(data).restart(tmp_path / "sigma_solitary_wave.h5")
+    assert again.step_no == 15                # the analysis volumes changed, the real ones match
+    assert not np.allclose(moved, load_case(data).particles.vol, rtol=1e-12, atol=0)
+
+
+def test_solitary_wave_initial_state():
+    bed = PiecewiseLinear([(3.0, 0.0), (5.0, 0.1)], smooth_width=0.1)
+    w = SolitaryWave(H=0.04, d=0.2, x0=1.6, bottom=bed)
+    x = np.linspace(0.0, 7.0, 7001)
+    eta = w.eta(x)
+    assert eta.max() == pytest.approx(0.04, rel=1e-6) and x[np.argmax(eta)] == pytest.approx(1.6)
+    assert w.celerity == pytest.approx(np.sqrt(9.81 * 0.24))
+    u, _ = w.velocity(x, 0.1 * np.ones_like(x))
+    np.testing.assert_allclose(u * (0.2 + eta), w.celerity * eta, rtol=1e-12)   # flux c eta
+    # continuity u_x + w_z = 0, and no flow through the bed (w = u h' at z = h)
+    xs, z = np.array([1.2, 2.0, 3.5, 4.4]), 0.13
+    dz, dxs = 1e-6, 1e-6
+    u1, _ = w.velocity(xs + dxs, z)
+    u0, _ = w.velocity(xs - dxs, z)
+    _, w1 = w.velocity(xs, z + dz)
+    _, w0 = w.velocity(xs, z - dz)
+    np.testing.assert_allclose((u1 - u0) / (2 * dxs) + (w1 - w0) / (2 * dz), 0.0, atol=1e-7)
+    ub, wb = w.velocity(xs, bed.h(xs))
+    np.testing.assert_allclose(wb, ub * bed.dh(xs), atol=1e-15)
+    back = SolitaryWave(H=0.04, d=0.2, x0=1.6, bottom=Flat(), direction=-1)
+    assert back.velocity(np.array([1.6]), 0.1)[0][0] == pytest.approx(-w.celerity * 0.04 / 0.24)
+    with pytest.raises(ValueError, match="height > 0"):
+        SolitaryWave(H=0.0, d=0.2, x0=1.6, bottom=Flat())
+
+
+def test_solitary_wave_scene_carries_the_wave(tmp_path):
+    data = parse_case(CASES / "sigma_solitary_wave.yaml", quick=True).to_dict()
+    data["output"]["directory"] = str(tmp_path)
+    sim = load_case(data)
+    P = sim.particles
+    f = P.kind == 0
+    u = P.v[f, 0]
+    crest = np.abs(P.x[f, 0] - 1.6) < 0.05
+    assert u[crest].min() == pytest.approx(np.sqrt(9.81 * 0.24) * 0.04 / 0.24, rel=0.01)
+    assert np.all(np.abs(u[np.abs(P.x[f, 0] - 1.6) > 2.5]) < 1e-3)
+    cols = np.rint(P.x[f, 0] / sim.dx - 0.5).astype(int)
+    rows = np.bincount(cols)
+    assert rows[cols[crest]].min() > rows[-1]       # more rows under the crest than at rest
+
+
+@pytest.mark.parametrize("change, key, words", [
+    (lambda d: d["transform"].update(D_min=0.15), "transform.D_min", ["x = 9.1", "capped"]),
+    (lambda d: d["transform"].update(H_hat=0.5), "transform.H_hat", ["reaches 5", "alpha = 4"]),
+    (lambda d: d["transform"]["bottom"].update(points=[[1.0, 0.0], [1.5, 0.4]], smooth_width=0.05),
+     "transform.bottom", ["s = alpha h'", "|s| = 1"]),
+    (lambda d: d["fluid"][0].update(wave={"kind": "solitary", "height": 0.05}),
+     "fluid[0].wave.x0", ["required"]),
+    (lambda d: d["fluid"][0].update(wave={"kind": "solitary", "height": 0.2, "x0": 0.5}),
+     "fluid[0].wave.height", ["z_top"]),
+    (lambda d: d.update(particle_mass="lagrangian"), "particle_mass", ["constant", "analysis_volume"]),
+])
+def test_a_sigma_case_the_map_cannot_hold_is_refused(change, key, words):
+    data = copy.deepcopy(raw("sigma_lake_at_rest"))
+    change(data)
+    with pytest.raises(CaseError) as err:
+        parse_case(data)
+    msg = str(err.value)
+    assert msg.startswith(key + ":") and "\n" not in msg
+    for w in words:
+        assert w in msg, msg
