@@ -36,14 +36,15 @@ import json
 import os
 import re
 import shutil
-import subprocess
 import sys
-import time
 
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+
+import mpi_runs  # noqa: E402
 DATA = os.path.join(os.path.dirname(ROOT), "shared", "data")
 RESULTS = os.path.join(HERE, "results")
 CASES = ["dambreak_lobovsky", "dambreak_triangular_sill", "dambreak_triangular_sill_conventional",
@@ -112,56 +113,10 @@ def rmse(t_sim, y_sim, t_ref, y_ref):
 
 def run_case(name, ranks, runs, quick, fresh):
     """Run one case under mpirun (unless its summary exists); returns the summary dict."""
-    out = os.path.join(runs, name)
-    summary_path = os.path.join(out, "summary.json")
-    if os.path.exists(summary_path) and not fresh:
-        with open(summary_path) as f:
-            return json.load(f)
-    os.makedirs(out, exist_ok=True)
-    if fresh:
-        for stale in (name + ".h5", name + ".xdmf", name + "_gauges.csv"):
-            if os.path.exists(os.path.join(out, stale)):
-                os.remove(os.path.join(out, stale))
-    import yaml
     from sph2mpi.case import parse_case
     case = parse_case(os.path.join(ROOT, "cases", name + ".yaml"), quick=quick).to_dict()
-    case["output"]["directory"] = out
-    case_path = os.path.join(out, name + ".yaml")
-    with open(case_path, "w") as f:
-        yaml.safe_dump(case, f, sort_keys=False)
-    h5 = os.path.join(out, name + ".h5")
-    resume = []
-    if not fresh and os.path.exists(h5):          # an interrupted run: continue it (--restart)
-        from sph2mpi.output import read_frames
-        if read_frames(h5, last=True):
-            resume = ["--restart", h5]
-    cmd = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if ranks > 2 else []) + \
-        [sys.executable, "-m", "sph2mpi", case_path] + resume
-    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-           "OMP_NUM_THREADS": "1"}
-    print(f"[validate] {' '.join(cmd)}", flush=True)
-    t0 = time.perf_counter()
-    p = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    tail = (p.stdout.strip().splitlines() or [""])[-1]
-    summary = {"case": name, "ranks": ranks, "wall_s": wall, "exit": p.returncode,
-               "restarted": bool(resume),
-               "dx": case["resolution"]["dx"], "quick": quick, "message": tail,
-               "stderr": p.stderr.strip()[-2000:]}
-    m = re.search(r"\((\d+) steps", tail)
-    summary["steps"] = int(m.group(1)) if m else None
-    from sph2mpi.output import read_frames
-    if os.path.exists(h5):
-        last = read_frames(h5, last=True)
-        if last:
-            summary["t_end"] = last[0]["time"]
-            summary["particles"] = int(len(last[0]["id"]))
-    with open(summary_path, "w") as f:
-        json.dump(summary, f, indent=1)
-    print(f"[validate] {name}: exit {p.returncode}, {wall:.0f} s, {tail}", flush=True)
-    if p.returncode:
-        print(p.stderr[-2000:], file=sys.stderr)
-    return summary
+    return dict(mpi_runs.run(name, case, os.path.join(runs, name), ranks, fresh, label="validate"),
+                quick=quick)
 
 
 def gauges_of(runs, name):

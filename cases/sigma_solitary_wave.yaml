@@ -41,7 +41,10 @@ stabilisation:
   gamma: 0.01
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true}
+  # XSPH on the advection velocity only: smoothing the stored velocity (target: velocity) damps the
+  # wave, crest 0.0370 m at G3 (x = 4 m) against 0.0390 m with target: advection and 0.0391 m
+  # without XSPH (dx = 2 cm, measured)
+  xsph: {enabled: true, target: advection}
 
 time:
   end: 4.0

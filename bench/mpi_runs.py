@@ -1,0 +1,66 @@
+"""One case run under mpirun into its own directory, resumable (shared by the validation benches).
+
+``run(name, case, out, ranks)`` writes ``case`` (a case mapping) to ``out/<name>.yaml`` and runs
+``mpirun -n ranks python -m sph2mpi`` on it, unless ``out/summary.json`` says it finished. A run
+that was interrupted (frames on disk, no summary) continues with ``--restart`` (the summary's wall
+time is then that of the last segment only, marked ``restarted``).
+"""
+
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def run(name, case, out, ranks, fresh=False, label="run"):
+    """Run the case mapping ``case`` (its ``name`` must be ``name``) on ``ranks`` ranks into
+    ``out``; returns the summary dict (exit code, wall time, steps, particles, t_end, dx)."""
+    summary_path = os.path.join(out, "summary.json")
+    if os.path.exists(summary_path) and not fresh:
+        with open(summary_path) as f:
+            return json.load(f)
+    os.makedirs(out, exist_ok=True)
+    if fresh:
+        for stale in (name + ".h5", name + ".xdmf", name + "_gauges.csv"):
+            if os.path.exists(os.path.join(out, stale)):
+                os.remove(os.path.join(out, stale))
+    import yaml
+    from sph2mpi.output import read_frames
+    case = dict(case, output=dict(case.get("output", {}), directory=out))
+    case_path = os.path.join(out, name + ".yaml")
+    with open(case_path, "w") as f:
+        yaml.safe_dump(case, f, sort_keys=False)
+    h5 = os.path.join(out, name + ".h5")
+    resume = []
+    if not fresh and os.path.exists(h5) and read_frames(h5, last=True):
+        resume = ["--restart", h5]                # an interrupted run: continue it
+    cmd = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if ranks > 2 else []) + \
+        [sys.executable, "-m", "sph2mpi", case_path] + resume
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMP_NUM_THREADS": "1"}
+    print(f"[{label}] {' '.join(cmd)}", flush=True)
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    tail = (p.stdout.strip().splitlines() or [""])[-1]
+    summary = {"case": name, "ranks": ranks, "wall_s": wall, "exit": p.returncode,
+               "restarted": bool(resume), "dx": case["resolution"]["dx"], "message": tail,
+               "stderr": p.stderr.strip()[-2000:]}
+    m = re.search(r"\((\d+) steps", tail)
+    summary["steps"] = int(m.group(1)) if m else None
+    if os.path.exists(h5):
+        last = read_frames(h5, last=True)
+        if last:
+            summary["t_end"] = last[0]["time"]
+            summary["particles"] = int(len(last[0]["id"]))
+    with open(summary_path, "w") as f:
+        json.dump(summary, f, indent=1)
+    print(f"[{label}] {name}: exit {p.returncode}, {wall:.0f} s, {tail}", flush=True)
+    if p.returncode:
+        print(p.stderr[-2000:], file=sys.stderr)
+    return summary

@@ -1,0 +1,223 @@
+"""What sigma-coordinate particles save (issue 7): gauge error against particle count and wall time.
+
+    ./run bench sigma_savings                   # reference, uniform and sigma runs, mpirun -n 2 (hours)
+    ./run bench sigma_savings --report          # CSV and plot from the runs finished so far
+    ./run bench sigma_savings --end 0.5 --ref-dx 0.02 --uniform-dx 0.04 --sigma-dx 0.04 --rows 4 6
+                                                # a smoke test of the machinery (minutes)
+
+Case: ``cases/sigma_solitary_wave.yaml`` (a solitary wave, H/d = 0.2, from 0.2 m depth up a 1:20
+slope onto a 0.1 m shelf), to ``--end`` (4 s: the crest reaches the shelf's end).
+
+* reference: uniform particles at ``--ref-dx`` (default 5 mm);
+* uniform runs at ``--uniform-dx`` (2, 1.4, 1 cm);
+* sigma runs with ``N`` rows in every column (``--rows`` 8, 12, 16, 24; ``H_hat = N dx``) at the
+  horizontal spacing ``--sigma-dx`` (1 cm): real vertical spacing ``D / N``, coarser than dx in the
+  0.2 m deep part for N < 20 and finer than the uniform runs' on the shelf.
+
+"Uniform particles" are the bottom-fitted map with alpha = 1: spacing dx in both directions, rows
+following the bed (sph2mpi's identity map has no bed but z = 0); their number of rows is D / dx.
+Every run uses the case's settings otherwise, ``time.dt_max = 0.05 s/m * dx`` (5e-4 s per cm), on
+``--ranks`` ranks, one after the other, each into ``runs/sigma_savings/<tag>/`` (a finished run is
+not repeated; an interrupted one continues with --restart).
+
+Gauge error: for each gauge G1-G5 the RMSE of the water level against the reference's over
+[0, end], in units of the wave height H = 0.04 m; the run's error is the mean over the gauges.
+Written: ``bench/results/sigma_savings.csv`` (one row per run) and ``sigma_savings.png`` (error
+against particle count and against wall time), and the savings: for each sigma run the particle
+count and wall time a uniform run needs for the same error (log-log interpolation between the
+uniform runs), divided by the sigma run's.
+"""
+
+import argparse
+import csv
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+
+import mpi_runs  # noqa: E402
+
+CASE = os.path.join(ROOT, "cases", "sigma_solitary_wave.yaml")
+RESULTS = os.path.join(HERE, "results")
+H_WAVE = 0.04
+
+
+def base_case(end):
+    from sph2mpi.case import parse_case
+    case = parse_case(CASE).to_dict()
+    case["time"]["end"] = end
+    case["output"]["interval"] = max(end / 4, 0.05)       # frames only for restarts and a look
+    return case
+
+
+def uniform_case(dx, end):
+    case = base_case(end)
+    tr = case["transform"]
+    case["transform"] = {"kind": "bottom_fitted", "bottom": tr["bottom"]}
+    case["resolution"]["dx"] = dx
+    case["time"]["dt_max"] = 0.05 * dx
+    return case
+
+
+def sigma_case(dx, rows, end):
+    case = base_case(end)
+    case["transform"]["H_hat"] = rows * dx
+    case["resolution"]["dx"] = dx
+    case["time"]["dt_max"] = 0.05 * dx
+    return case
+
+
+def jobs(args):
+    out = [("reference", "uniform", args.ref_dx, None, uniform_case(args.ref_dx, args.end))]
+    out += [(f"uniform_dx{100 * dx:g}cm", "uniform", dx, None, uniform_case(dx, args.end))
+            for dx in args.uniform_dx]
+    out += [(f"sigma_N{n}_dx{100 * args.sigma_dx:g}cm", "sigma", args.sigma_dx, n,
+             sigma_case(args.sigma_dx, n, args.end)) for n in args.rows]
+    return out
+
+
+def gauges(out, name):
+    from sph2mpi.output import read_gauges
+    path = os.path.join(out, name + "_gauges.csv")
+    return read_gauges(path) if os.path.exists(path) else None
+
+
+def gauge_error(g, ref, names):
+    """Mean over the gauges of the RMSE of the level against the reference's, in units of H."""
+    errs = []
+    for n in names:
+        t, y = ref["time"], ref[n]
+        ok = np.isfinite(y) & (t <= g["time"][-1] + 1e-9)
+        ys = np.interp(t[ok], g["time"], np.nan_to_num(g[n], nan=0.0))
+        errs.append(float(np.sqrt(np.mean((ys - y[ok]) ** 2))) / H_WAVE)
+    return float(np.mean(errs)), errs
+
+
+def savings(rows):
+    """Particles and wall time a uniform run would need for each sigma run's error."""
+    uni = sorted((r for r in rows if r["kind"] == "uniform" and r["tag"] != "reference"),
+                 key=lambda r: r["error_H"])
+    if len(uni) < 2:
+        return
+    le = np.log([r["error_H"] for r in uni])
+    for r in rows:
+        if r["kind"] != "sigma":
+            continue
+        for key in ("particles", "wall_s"):
+            lv = np.log([u[key] for u in uni])
+            need = float(np.exp(np.interp(np.log(r["error_H"]), le, lv))) \
+                if le[0] <= np.log(r["error_H"]) <= le[-1] else float("nan")
+            r[f"uniform_{key}_same_error"] = need
+            r[f"saving_{key}"] = need / r[key] if np.isfinite(need) else float("nan")
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for ax, key, label in ((axes[0], "particles", "particles"), (axes[1], "wall_s", "wall time [s], mpirun -n 2")):
+        for kind, style in (("uniform", "s-"), ("sigma", "o-")):
+            rr = sorted((r for r in rows if r["kind"] == kind and r["tag"] != "reference"),
+                        key=lambda r: r[key])
+            if not rr:
+                continue
+            ax.loglog([r[key] for r in rr], [r["error_H"] for r in rr], style,
+                      label="uniform (alpha = 1)" if kind == "uniform" else "sigma, N rows")
+            for r in rr:
+                ax.annotate(f"dx {100 * r['dx']:g} cm" if kind == "uniform" else f"N = {r['rows']}",
+                            (r[key], r["error_H"]), fontsize=7, textcoords="offset points",
+                            xytext=(4, 4))
+        ax.set_xlabel(label)
+        ax.set_ylabel("gauge RMSE against the reference / H")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    ref = next((r for r in rows if r["tag"] == "reference"), None)
+    fig.suptitle("Solitary wave (H/d = 0.2) up a 1:20 slope onto a shelf: gauges G1-G5 against the "
+                 f"uniform reference (dx {100 * ref['dx']:g} cm, {ref['particles']} particles)"
+                 if ref else "", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_gauges(rows, runs, names, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(len(names), 1, figsize=(9, 2.0 * len(names)), sharex=True)
+    for r in rows:
+        g = gauges(os.path.join(runs, r["tag"]), "sigma_solitary_wave")
+        for ax, n in zip(axes, names):
+            ax.plot(g["time"], g[n], "k-" if r["tag"] == "reference" else "-",
+                    lw=1.4 if r["tag"] == "reference" else 0.8, label=r["tag"])
+            ax.set_ylabel(f"{n} level [m]")
+    axes[0].legend(fontsize=6, ncol=3)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--end", type=float, default=4.0)
+    ap.add_argument("--ref-dx", type=float, default=0.005)
+    ap.add_argument("--uniform-dx", type=float, nargs="+", default=[0.02, 0.014, 0.01])
+    ap.add_argument("--sigma-dx", type=float, default=0.01)
+    ap.add_argument("--rows", type=int, nargs="+", default=[8, 12, 16, 24])
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--fresh", action="store_true", help="run every point again")
+    ap.add_argument("--report", action="store_true", help="run nothing; tables from finished runs")
+    ap.add_argument("--runs", default=os.path.join(ROOT, "runs", "sigma_savings"))
+    ap.add_argument("--out", default=os.path.join(RESULTS, "sigma_savings.csv"))
+    args = ap.parse_args(argv)
+    rows = []
+    todo = jobs(args)
+    for tag, kind, dx, n, case in todo:
+        out = os.path.join(args.runs, tag)
+        if args.report and not os.path.exists(os.path.join(out, "summary.json")):
+            continue
+        s = mpi_runs.run(case["name"], case, out, args.ranks, args.fresh, label="sigma_savings")
+        if s["exit"] != 0 or s.get("t_end", 0.0) < args.end - 1e-9:
+            print(f"[sigma_savings] {tag}: not finished (exit {s['exit']}): {s['message']}")
+            continue
+        rows.append({"tag": tag, "kind": kind, "dx": dx, "rows": n, "particles": s["particles"],
+                     "steps": s["steps"], "wall_s": s["wall_s"], "ranks": s["ranks"],
+                     "restarted": s["restarted"]})
+    ref = next((r for r in rows if r["tag"] == "reference"), None)
+    if ref is None:
+        print("[sigma_savings] no finished reference run yet")
+        return 0
+    from sph2mpi.case import parse_case
+    names = [g.name for g in parse_case(CASE).output.gauges]
+    g_ref = gauges(os.path.join(args.runs, "reference"), "sigma_solitary_wave")
+    for r in rows:
+        g = gauges(os.path.join(args.runs, r["tag"]), "sigma_solitary_wave")
+        r["error_H"], per = gauge_error(g, g_ref, names)
+        r.update({f"error_{n}_H": e for n, e in zip(names, per)})
+    savings(rows)
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with open(args.out, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    base = os.path.splitext(args.out)[0]
+    plot(rows, base + ".png")
+    plot_gauges(rows, args.runs, names, base + "_gauges.png")
+    for r in rows:
+        extra = (f"  uniform needs {r['saving_particles']:.2f}x the particles, "
+                 f"{r['saving_wall_s']:.2f}x the wall time" if "saving_particles" in r else "")
+        print(f"{r['tag']:24s} {r['particles']:7d} particles {r['wall_s']:8.0f} s  "
+              f"error {r['error_H']:.4f} H{extra}")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,60 @@
+# Inundation of a long gentle slope by a dam-break flood, on sigma-coordinate particles (METHOD.md §8),
+# run on 2 ranks: mpirun -n 2 python -m sph2mpi cases/sigma_inundation.yaml
+# A reservoir 0.5 m deep (0 <= x <= 4 m, closed at x = 0) is released at t = 0 onto a dry bed that is
+# flat to x = 5 m and then rises at 1:50 for 20 m to 0.4 m at the far wall (x = 25 m). The map's
+# reference level eta0 = 0.6 m lies above any water the flood can reach, so D = eta0 - h > 0
+# everywhere (no depth cap): alpha = H_hat / D grows from 0.5 over the flat bed to 1.5 at the top of
+# the slope, i.e. the real vertical spacing shrinks from 5 cm to 1.7 cm where the flood thins out
+# on the slope. Gauges read the flood depth's surface elevation along the way.
+name: sigma_inundation
+
+domain:
+  x_min: 0.0
+  x_max: 25.0
+  z_top: 0.8
+
+resolution:
+  dx: 0.025
+
+transform:
+  kind: sigma
+  eta0: 0.6                # the map's reference level (above the water everywhere)
+  H_hat: 0.3
+  D_min: 0.1
+  bottom:
+    kind: piecewise_linear
+    points: [[5.0, 0.0], [25.0, 0.4]]
+    smooth_width: 0.1
+
+fluid:
+  - x: [0.0, 4.0]
+    level: 0.5
+
+scheme: proposed
+
+free_surface: {pressure: half_cell}
+
+stabilisation:
+  gamma: 0.01
+  ops: {enabled: true}
+  ds: {enabled: true}
+  xsph: {enabled: true}
+
+time:
+  end: 12.0
+  dt_max: 1.0e-3
+
+output:
+  interval: 0.25
+  gauge_interval: 0.02
+  fields: [position, velocity, pressure, kind, id, free_surface]
+  gauges:
+    - {name: G1, x: 2.0}
+    - {name: G2, x: 6.0}
+    - {name: G3, x: 10.0}
+    - {name: G4, x: 15.0}
+    - {name: G5, x: 20.0}
+
+quick:
+  resolution: {dx: 0.05}
+  time: {end: 0.05}
