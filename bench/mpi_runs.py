@@ -51,8 +51,9 @@ def run(name, case, out, ranks, fresh=False, label="run"):
     summary = {"case": name, "ranks": ranks, "wall_s": wall, "exit": p.returncode,
                "restarted": bool(resume), "dx": case["resolution"]["dx"], "message": tail,
                "stderr": p.stderr.strip()[-2000:]}
-    m = re.search(r"\((\d+) steps", tail)
+    m = re.search(r"\((\d+) steps, ([0-9.]+) s wall", tail)
     summary["steps"] = int(m.group(1)) if m else None
+    summary["run_wall_s"] = float(m.group(2)) if m else None   # the time loop, without start-up
     if os.path.exists(h5):
         last = read_frames(h5, last=True)
         if last:

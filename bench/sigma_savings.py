@@ -22,6 +22,7 @@ not repeated; an interrupted one continues with --restart).
 
 Gauge error: for each gauge G1-G5 the RMSE of the water level against the reference's over
 [0, end], in units of the wave height H = 0.04 m; the run's error is the mean over the gauges.
+Wall time: the time loop as the run reports it (without mpirun and import start-up).
 Written: ``bench/results/sigma_savings.csv`` (one row per run) and ``sigma_savings.png`` (error
 against particle count and against wall time), and the savings: for each sigma run the particle
 count and wall time a uniform run needs for the same error (log-log interpolation between the
@@ -187,7 +188,7 @@ def main(argv=None):
             print(f"[sigma_savings] {tag}: not finished (exit {s['exit']}): {s['message']}")
             continue
         rows.append({"tag": tag, "kind": kind, "dx": dx, "rows": n, "particles": s["particles"],
-                     "steps": s["steps"], "wall_s": s["wall_s"], "ranks": s["ranks"],
+                     "steps": s["steps"], "wall_s": s.get("run_wall_s") or s["wall_s"], "ranks": s["ranks"],
                      "restarted": s["restarted"]})
     ref = next((r for r in rows if r["tag"] == "reference"), None)
     if ref is None:
