@@ -3,9 +3,12 @@
 # A reservoir 0.5 m deep (0 <= x <= 4 m, closed at x = 0) is released at t = 0 onto a dry bed that is
 # flat to x = 5 m and then rises at 1:50 for 20 m to 0.4 m at the far wall (x = 25 m). The map's
 # reference level eta0 = 0.6 m lies above any water the flood can reach, so D = eta0 - h > 0
-# everywhere (no depth cap): alpha = H_hat / D grows from 0.5 over the flat bed to 1.5 at the top of
-# the slope, i.e. the real vertical spacing shrinks from 5 cm to 1.7 cm where the flood thins out
-# on the slope. Gauges read the flood depth's surface elevation along the way.
+# everywhere (no depth cap): alpha = H_hat / D grows from 1 over the flat bed to 3 at the top of
+# the slope, i.e. the real vertical spacing shrinks from 2.5 cm to 0.83 cm where the flood thins out
+# on the slope (20 rows in the reservoir, 3200 fluid particles). With H_hat = 0.3 (alpha 0.5 ... 1.5,
+# 5 cm rows in the reservoir) front particles were thrown up to 1 m above the bed by t = 1.5 s; at
+# H_hat = 0.6 a few (4-6 of 3200) still leave the front, with either free-surface pressure
+# (measured, one process). Gauges read the water surface along the way.
 name: sigma_inundation
 
 domain:
@@ -19,7 +22,7 @@ resolution:
 transform:
   kind: sigma
   eta0: 0.6                # the map's reference level (above the water everywhere)
-  H_hat: 0.3
+  H_hat: 0.6              # 24 rows of dx under eta0
   D_min: 0.1
   bottom:
     kind: piecewise_linear

@@ -148,3 +148,17 @@ def test_a_sigma_case_the_map_cannot_hold_is_refused(change, key, words):
     assert msg.startswith(key + ":") and "\n" not in msg
     for w in words:
         assert w in msg, msg
+
+
+@pytest.mark.mpi(nprocs=(2, 3))
+@pytest.mark.parametrize("name", ["sigma_inundation", "sigma_solitary_wave"])
+def test_sigma_quick_variants_run_under_mpi(comm, tmp_path_factory, name):
+    tmp = comm.bcast(str(tmp_path_factory.mktemp("s")) if comm.rank == 0 else None)
+    data = parse_case(CASES / f"{name}.yaml", quick=True).to_dict()
+    data["output"]["directory"] = tmp
+    sim = load_case(data, comm=comm)
+    v0 = comm.allreduce(fluid_volume(sim.particles, sim.transform))
+    sim.run(quiet=True)
+    assert comm.allreduce(sim.particles.n_owned) == sim.n_particles
+    v1 = comm.allreduce(fluid_volume(sim.particles, sim.transform))
+    assert abs(v1 / v0 - 1.0) < 1e-12           # constant particle mass: the real volume stays
