@@ -121,7 +121,8 @@ def plot(rows, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    for ax, key, label in ((axes[0], "particles", "particles"), (axes[1], "wall_s", "wall time [s], mpirun -n 2")):
+    for ax, key, label in ((axes[0], "particles", "particles"),
+                           (axes[1], "wall_s", "wall time [s], mpirun -n 2")):
         for kind, style in (("uniform", "s-"), ("sigma", "o-")):
             rr = sorted((r for r in rows if r["kind"] == kind and r["tag"] != "reference"),
                         key=lambda r: r[key])

@@ -90,8 +90,9 @@ class Simulation:
             transform=self.transform, kernel=self.kernel, dx=self.dx, h=self.h,
             x_min=d.x_min, x_max=d.x_max, z_top=d.z_top, wall_layers=res.n_wall_layers,
             rho=case.physics.rho, nu=case.physics.nu, gravity=case.physics.gravity,
-            scheme=case.scheme, moments=case.moments, particle_mass=case.particle_mass, fs_threshold=fs.threshold, fs_splash=fs.splash,
-            fs_min_neighbors=fs.min_neighbors, fs_scan=fs.scan, fs_pressure=fs.pressure, gamma=st.gamma,
+            scheme=case.scheme, moments=case.moments, particle_mass=case.particle_mass,
+            fs_threshold=fs.threshold, fs_splash=fs.splash, fs_min_neighbors=fs.min_neighbors,
+            fs_scan=fs.scan, fs_pressure=fs.pressure, gamma=st.gamma,
             ops=st.ops.enabled, ops_A=st.ops.A, ops_R=st.ops.R, ops_n=st.ops.n,
             ops_max_shift=st.ops.max_shift, ds=st.ds.enabled, ds_d=st.ds.d_ds,
             xsph=st.xsph.enabled, xsph_eps=st.xsph.epsilon,
@@ -224,7 +225,8 @@ class Simulation:
             return f"--restart: {path}: particle kinds differ from this case's scene"
         if self.case.particle_mass == "constant":     # compare the real volumes V_hat / alpha(x)
             x = frame["position"][order][P.gid, 0]
-            vol, ref = self.transform.volume_real(x, vol), self.transform.volume_real(P.x[:, 0], P.vol)
+            vol = self.transform.volume_real(x, vol)
+            ref = self.transform.volume_real(P.x[:, 0], P.vol)
         else:
             ref = P.vol
         if not np.allclose(vol, ref, rtol=1e-10, atol=0.0):
@@ -374,7 +376,8 @@ class Simulation:
                         fields = self.fields()
                         if writer is not None:
                             writer.write_frame(self.t, self.step_no, fields,
-                                               attrs=self._frame_attrs(next_frame, next_gauge, fields))
+                                               attrs=self._frame_attrs(next_frame, next_gauge,
+                                                                       fields))
                     frames += 1
                 done = self.t >= end - 1e-12 or (max_steps is not None and
                                                  self.step_no - steps0 >= max_steps)
