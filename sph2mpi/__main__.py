@@ -1,4 +1,4 @@
-"""Command line: ``python -m sph2mpi case.yaml [--quiet] [--end T] [--restart RUN.h5] [PETSc options]``.
+"""Command line: ``python -m sph2mpi case.yaml [options] [PETSc options]`` (``--help`` lists the options).
 
 Everything after the case file that starts with a single ``-`` goes to PETSc's options database
 (with its value, if the next word is not an option), so ``-ppe_ksp_type bcgs``, ``-ppe_ksp_monitor``
@@ -21,7 +21,7 @@ import sys
 from . import __version__
 
 USAGE = """usage: python -m sph2mpi CASE.yaml [--quiet] [--end T] [--steps N] [--restart RUN.h5]
-                          [PETSc options]
+                          [--quick] [--set KEY=VALUE ...] [PETSc options]
        python -m sph2mpi --print-default-case | --version | --help
 
 Runs the ISPH case CASE.yaml. PETSc options (single dash) configure the pressure solve, e.g.
@@ -30,6 +30,8 @@ Runs the ISPH case CASE.yaml. PETSc options (single dash) configure the pressure
   --end T        stop at simulated time T instead of the case's time.end
   --steps N      stop after N steps
   --quick        run the case's coarse, short 'quick:' variant
+  --set KEY=VALUE   change one case key (dotted path, YAML value), e.g. --set resolution.dx=0.02
+                 --set time.end=5 --set name=coarse; repeatable, applied after --quick
   --restart RUN.h5  continue from the last complete frame of RUN.h5 (a run of this case)
 """
 
@@ -41,7 +43,7 @@ class UsageError(Exception):
 def split_argv(argv):
     """``(case_path, our_options, petsc_argv)`` from the words after the program name."""
     case = None
-    ours = {"quiet": False, "end": None, "steps": None, "restart": None, "quick": False}
+    ours = {"quiet": False, "end": None, "steps": None, "restart": None, "quick": False, "set": []}
     petsc = []
     i = 0
     while i < len(argv):
@@ -50,6 +52,11 @@ def split_argv(argv):
             ours["quiet"] = True
         elif a == "--quick":
             ours["quick"] = True
+        elif a == "--set":
+            if i + 1 >= len(argv):
+                raise UsageError("--set needs KEY=VALUE, e.g. --set resolution.dx=0.02")
+            ours["set"].append(argv[i + 1])
+            i += 1
         elif a == "--restart":
             if i + 1 >= len(argv):
                 raise UsageError("--restart needs a run file (runs/NAME/NAME.h5)")
@@ -121,7 +128,8 @@ def main(argv=None):
     root = world_rank() == 0
     started = False
     try:
-        sim = load_case(case_path, quick=ours["quick"])
+        from .case import dotted_overrides
+        sim = load_case(case_path, quick=ours["quick"], overrides=dotted_overrides(ours["set"]))
         if ours["restart"] is not None:
             sim.restart(ours["restart"])
         started = True

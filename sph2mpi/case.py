@@ -880,7 +880,30 @@ def _merge(default: Any, user: Any, path: str = "") -> Any:
     return out
 
 
-def parse_case(source: str | os.PathLike | Mapping, quick: bool = False) -> Case:
+def dotted_overrides(pairs) -> dict:
+    """``["resolution.dx=0.02", "time.end=5"]`` -> ``{"resolution": {"dx": 0.02}, "time": {"end": 5}}``
+    (each value read as YAML); raises :class:`CaseError` naming a malformed pair."""
+    out: dict = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        parts = key.strip().split(".")
+        if not sep or not all(parts):
+            _fail("--set", "expects KEY=VALUE with a dotted key, e.g. resolution.dx=0.02", got=pair)
+        try:
+            value = yaml.load(text, Loader=_Loader)
+        except yaml.YAMLError:
+            _fail(f"--set {key}", "the value is not valid YAML", got=text)
+        node = out
+        for name in parts[:-1]:
+            node = node.setdefault(name, {})
+            if not isinstance(node, dict):
+                _fail(f"--set {key}", f"{name!r} was already set to a value, not a mapping")
+        node[parts[-1]] = value
+    return out
+
+
+def parse_case(source: str | os.PathLike | Mapping, quick: bool = False,
+               overrides: Mapping | None = None) -> Case:
     """Parse and validate a case.
 
     Parameters
@@ -893,6 +916,8 @@ def parse_case(source: str | os.PathLike | Mapping, quick: bool = False) -> Case
         Merge the case's ``quick:`` block (a coarse, short variant: any case keys, same rules)
         over it first; an error if the case has none. Without ``quick`` the block is ignored
         (but it must be a mapping).
+    overrides : mapping, optional
+        Case keys merged over everything else (same rules), e.g. from ``--set KEY=VALUE``.
 
     Returns
     -------
@@ -923,6 +948,8 @@ def parse_case(source: str | os.PathLike | Mapping, quick: bool = False) -> Case
             raw = _merge(raw, variant, "")
     elif quick:
         _fail("quick", "this case has no quick variant (a 'quick:' block of case keys)")
+    if overrides:
+        raw = _merge(raw, overrides, "")
     case = Case._from_yaml(_merge(_DEFAULT, raw), "")
     return dataclasses.replace(case, source=yaml.dump(case.to_dict(), Dumper=_Dumper, sort_keys=False,
                                                       default_flow_style=None))

@@ -69,15 +69,25 @@ def plot_pressure(h5_path, png_path, frame=-1, title=None):
     p = fr.get("pressure", np.zeros(len(pos)))
     fluid, wall = kind != 1, kind == 1
     kpa = fluid.any() and np.nanmax(np.abs(p[fluid])) >= 1000.0
-    fig = _figure((8.0, 5.0))
+    # a long channel (fluid 4x wider than tall or more) is drawn with a vertical exaggeration
+    span = np.ptp(pos[fluid], axis=0) if fluid.any() else np.ptp(pos, axis=0)
+    stretch = span[0] > 4.0 * span[1] > 0
+    fig = _figure((12.0, 3.6) if stretch else (8.0, 5.0))
     ax = fig.add_subplot()
-    ax.scatter(pos[wall, 0], pos[wall, 1], s=2, c="0.8", linewidths=0, label="wall / dummy")
-    sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=6, c=p[fluid] / (1000.0 if kpa else 1.0),
-                    cmap="viridis", linewidths=0)
+    ax.scatter(pos[wall, 0], pos[wall, 1], s=1 if stretch else 2, c="0.8", linewidths=0,
+               label="wall / dummy")
+    sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=4 if stretch else 6,
+                    c=p[fluid] / (1000.0 if kpa else 1.0), cmap="viridis", linewidths=0)
     fig.colorbar(sc, ax=ax, label="pressure [kPa]" if kpa else "pressure [Pa]")
-    ax.set_aspect("equal")
+    if stretch:
+        zf = pos[fluid, 1] if fluid.any() else pos[:, 1]
+        pad = 0.15 * np.ptp(zf)
+        ax.set_ylim(min(zf.min(), pos[wall, 1].max(initial=zf.min())) - pad, zf.max() + pad)
+        ax.set_ylabel("z [m] (vertically exaggerated)")
+    else:
+        ax.set_aspect("equal")
+        ax.set_ylabel("z [m]")
     ax.set_xlabel("x [m]")
-    ax.set_ylabel("z [m]")
     ax.set_title(title if title is not None else f"{_case_name(h5_path)}, t = {fr['time']:.4g} s")
     fig.savefig(png_path, bbox_inches="tight")
     return os.fspath(png_path)

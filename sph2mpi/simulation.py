@@ -30,11 +30,12 @@ from .waves import SolitaryWave
 RESTART_FIELDS = ("position", "velocity", "pressure", "kind", "id", "volume")
 
 
-def load_case(source, comm=None, quick=False):
+def load_case(source, comm=None, quick=False, overrides=None):
     """Parse and validate a case (path, mapping or :class:`~sph2mpi.case.Case`) and build its
-    scene; nothing runs yet. ``quick``: its coarse, short ``quick:`` variant. Raises
-    :class:`~sph2mpi.case.CaseError` for bad input."""
-    case = source if isinstance(source, Case) else parse_case(source, quick=quick)
+    scene; nothing runs yet. ``quick``: its coarse, short ``quick:`` variant; ``overrides``: case
+    keys merged over it (``--set``). Raises :class:`~sph2mpi.case.CaseError` for bad input."""
+    case = source if isinstance(source, Case) else parse_case(source, quick=quick,
+                                                              overrides=overrides)
     return Simulation(case, comm)
 
 

@@ -419,3 +419,32 @@ def test_unstable_run_stops_with_diagnostic_and_exit_3(tmp_path, cli):
     assert len(frames) >= 3 and frames[0]["time"] == 0.0
     t_fail = float(re.search(r"t = ([0-9.]+) s", line).group(1))
     assert frames[-1]["time"] == pytest.approx(t_fail, abs=1e-9)
+
+
+def test_set_changes_case_keys_from_the_command_line(cli, tmp_path):
+    case = tmp_path / "c.yaml"
+    case.write_text(f"time: {{end: 1.0}}\noutput: {{directory: '{tmp_path}/{{name}}'}}\n")
+    rc, out, err = cli([case, "--quiet", "--steps", "2", "--set", "resolution.dx=0.025",
+                        "--set", "name=coarse", "--set", "transform={kind: ellipsoidal, alpha: 2}"])
+    assert rc == 0, err
+    import h5py
+    with h5py.File(tmp_path / "coarse" / "coarse.h5", "r") as f:
+        assert f.attrs["dx"] == 0.025 and f.attrs["transform"] == "ellipsoidal"
+
+
+@pytest.mark.parametrize("pair, start, words", [
+    ("resolution.dx", "--set: expects KEY=VALUE", ["got 'resolution.dx'"]),
+    ("resolution..dx=1", "--set: expects KEY=VALUE", []),
+    ("resolution.spacing=0.02", "resolution.spacing: unknown key", ["allowed: dx"]),
+    ("resolution.dx=[0.02", "--set resolution.dx: the value is not valid YAML", []),
+    ("resolution.dx=-1", "resolution.dx: must be > 0", ["got -1.0"]),
+])
+def test_bad_set_is_one_line(cli, tmp_path, pair, start, words):
+    case = tmp_path / "c.yaml"
+    case.write_text(f"time: {{end: 0.0}}\noutput: {{directory: '{tmp_path}'}}\n")
+    rc, out, err = cli([case, "--set", pair])
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"sph2mpi: error: {start}"), err
+    for w in words:
+        assert w in lines[0]

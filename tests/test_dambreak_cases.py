@@ -132,3 +132,17 @@ def test_gauge_estimators_on_a_column_with_a_jet_above():
         assert (np.isnan(colm) and np.isnan(want_col)) or colm == pytest.approx(want_col, abs=1e-9)
     with pytest.raises(ValueError, match="unknown gauge estimator"):
         diagnostics.water_levels(P, T, [0.05], dx, 3 * dx, estimator="max")
+
+
+def test_pressure_picture_of_a_long_channel_is_wide(tmp_path):
+    # the 5.6 m x 0.11 m sill channel at equal aspect would be a line: it is drawn exaggerated
+    import struct
+
+    from sph2mpi.plot import plot_pressure
+    sim = load_case(quick(CASES / "dambreak_triangular_sill.yaml", tmp_path))
+    summary = sim.run(quiet=True)
+    png = plot_pressure(summary.output, tmp_path / "p.png")
+    with open(png, "rb") as f:
+        head = f.read(24)
+    width, height = struct.unpack(">II", head[16:24])
+    assert width > 2.5 * height
