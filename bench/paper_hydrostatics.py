@@ -174,6 +174,33 @@ def plot_fields(results, path):
     plt.close(fig)
 
 
+def stability_map(results, path):
+    """The before/after stability map as a Markdown table: one row per alpha / R, one column per
+    scheme x settings, each cell "e_L2 offset-free / plain" or "unstable at t = ..." ("-" not run)."""
+    cols = [("proposed", "seed"), ("proposed", "improved"), ("conventional", "seed"),
+            ("conventional", "improved")]
+    cell = {}
+    for r in results:
+        cell[(parameter(r), r["scheme"], variant(r))] = (
+            f"unstable at t = {r['t']:.2g} s" if r.get("failure") else
+            f"{r['e_L2_offset_free']:.1e} / {r['e_L2']:.1e}")
+    lines = []
+    for name, unit, scale in (("alpha", "", 1.0), ("R", " [cm]", 100.0)):
+        values = sorted({parameter(r)[1] for r in results if parameter(r)[0] == name})
+        if not values:
+            continue
+        lines += [f"| {name}{unit} | " + " | ".join(f"{s}, {v}" for s, v in cols) + " |",
+                  "|---" * (len(cols) + 1) + "|"]
+        for v in values:
+            lines.append(f"| {v * scale:g} | " + " | ".join(cell.get(((name, v), s, var), "-")
+                                                       for s, var in cols) + " |")
+        lines.append("")
+    with open(path, "w") as f:
+        f.write("Relative L2 pressure error at the end of each run, offset-free / plain (seed eq. 27,\n"
+                "METHOD.md §6.2); written by `./run bench paper_hydrostatics --extended --report`.\n\n")
+        f.write("\n".join(lines))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--end", type=float, default=10.0)
@@ -207,6 +234,7 @@ def main(argv=None):
     base = os.path.splitext(args.out)[0]
     plot(results, base + ".png", args.end)
     plot_fields(results, base + "_fields.png")
+    stability_map(results, base + "_map.md")
     print(f"wrote {args.out}")
     return 0
 
