@@ -162,3 +162,20 @@ def test_sigma_quick_variants_run_under_mpi(comm, tmp_path_factory, name):
     assert comm.allreduce(sim.particles.n_owned) == sim.n_particles
     v1 = comm.allreduce(fluid_volume(sim.particles, sim.transform))
     assert abs(v1 / v0 - 1.0) < 1e-12           # constant particle mass: the real volume stays
+
+
+def test_half_cell_pressure_is_the_zero_solution_plus_the_half_cell_for_constant_alpha(tmp_path):
+    # the PPE is linear and a constant lies in the null space of every row but the Dirichlet ones
+    # (Laplacian rows sum to zero, the wall rows' Shepard weights to one): for constant alpha the
+    # half-cell condition adds exactly rho g dx / (2 alpha) to the seed's p = 0 solution
+    out = {}
+    for mode in ("zero", "half_cell"):
+        data = yaml.safe_load((CASES / "hydrostatic_ellipsoidal.yaml").read_text())
+        data["resolution"]["dx"] = 0.025
+        data["free_surface"] = {"pressure": mode}
+        data["output"] = {"directory": str(tmp_path / mode), "interval": 10.0}
+        sim = load_case(data)
+        sim.run(max_steps=1, write=False, quiet=True)
+        out[mode] = sim.particles.p[sim.particles.kind == 0].copy()
+    shift = 1000.0 * 9.81 * 0.025 / (2 * 2.5)
+    np.testing.assert_allclose(out["half_cell"] - out["zero"], shift, rtol=1e-7)
