@@ -118,9 +118,12 @@ class Simulation:
             self.stepper = ISPH(self.config, PressureSolver(dict(self.case.solver), self.dec.comm))
         return self.stepper
 
-    def step(self):
+    def step(self, until=None):
         """One time step (collective): migrate, rebalance every ``parallel.rebalance_every`` steps
-        when needed, build the ghost layer, advance; returns the :class:`~sph2mpi.isph.StepInfo`."""
+        when needed, build the ghost layer, advance; returns the :class:`~sph2mpi.isph.StepInfo`.
+        ``until``: a time not to step past: the step ends on it when it is at most one step away
+        and takes half the remaining time when it is less than two steps away (so the last step
+        is never a sliver)."""
         s = self._ensure_stepper()
         dec = self.dec
         P = dec.migrate(self.particles)
@@ -131,6 +134,12 @@ class Simulation:
                 P = dec.balance(P)
                 self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
         dt = s.time_step(P, reduce_min=dec.min)
+        if until is not None:
+            rest = until - self.t
+            if rest <= dt * (1.0 + 1e-9):
+                dt = rest
+            elif rest < 2.0 * dt:
+                dt = 0.5 * rest
         G, halo = dec.halo(P)
         self.particles = G                      # if the step fails, its state is written as is
         self._failing = (self.t + dt, self.step_no + 1)
@@ -384,7 +393,7 @@ class Simulation:
                                                  self.step_no - steps0 >= max_steps)
                 if done:
                     break
-                info = self.step()
+                info = self.step(until=end)
                 its.append(info.ksp_iterations)
                 now = _time.perf_counter()
                 if not quiet and root and now - last_print >= case.output.progress_interval:

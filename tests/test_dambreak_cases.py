@@ -38,8 +38,8 @@ def test_the_dam_break_cases_are_shipped():
 def test_quick_variant_runs(path, tmp_path):
     sim = load_case(quick(path, tmp_path))
     summary = sim.run(quiet=True)
-    end = sim.case.time.end                 # the last step ends at or just after end
-    assert summary.steps >= 5 and end - 1e-12 <= summary.time <= end + sim.case.time.dt_max
+    end = sim.case.time.end                 # the last step ends on end (adaptive dt)
+    assert summary.steps >= 5 and summary.time == pytest.approx(end, abs=1e-12)
     g = read_gauges(Path(summary.output).with_name(sim.case.name + "_gauges.csv"))
     names = [x.name for x in sim.case.output.gauges] + [p.name for p in sim.case.output.probes]
     assert list(g) == ["time"] + names and len(g["time"]) >= 3
