@@ -25,9 +25,10 @@ Written to ``bench/results/``:
   ``dambreaks_sill_pressure.png``: the pressure field of both sill variants at t = 3.6 s (the seed's
   Fig. 10).
 
-Gauge estimator (``diagnostics.water_levels``, METHOD.md §9.3): the highest fluid particle within
-one dx of the gauge that has at least 5 fluid neighbours, plus dx/(2 alpha); nan (dry) where there
-is none, read as depth 0.
+Gauge estimator: each case's ``output.gauge_estimator`` (``diagnostics.water_levels``): "highest"
+(METHOD.md §9.3: the highest fluid particle within one dx of the gauge that has at least 5 fluid
+neighbours, plus dx/(2 alpha)) for the sill and CADAM, "fill" (a kernel wave probe) for Lobovsky;
+nan (dry) where there is none, read as depth 0.
 """
 
 import argparse

@@ -33,6 +33,10 @@ time:
 output:
   interval: 0.05
   gauge_interval: 0.005
+  # the kernel wave probe: re-reading the dx = 5 mm run's frames (20 Hz) it gives RMSE 0.043,
+  # 0.117 / 0.154, 0.128 / 0.122, 0.173 / 0.169 H at H1-H4 against 0.102, 0.162 / 0.199,
+  # 0.139 / 0.133, 0.180 / 0.178 H with "highest" (sph2mpi.diagnostics.water_levels)
+  gauge_estimator: fill
   fields: [position, velocity, pressure, kind, id, free_surface]
   gauges:
     - {name: H1, x: 0.300}

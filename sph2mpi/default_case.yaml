@@ -160,6 +160,12 @@ output:                    # frames, gauges, progress lines
   # full support holds fluid. Written beside the gauges (same CSV and HDF5 group; names unique over both).
   probes: []
   gauge_interval: null     # simulated time between gauge/probe samples [s], > 0; null = every step
+  # How a gauge reads the water level (sph2mpi.diagnostics.water_levels):
+  #   highest  the highest fluid particle within dx of the gauge with >= 5 fluid neighbours, + dx / (2 alpha)
+  #   column   the top of the particle column standing on the bed (a jet above it is not water)
+  #   fill     a kernel wave probe: the highest point of the line x = x_gauge where the fluid kernel sum
+  #            reaches 1/2 (Lobovsky frames: RMSE lower than "highest" at every probe, 0.043 against 0.102 H at H1)
+  gauge_estimator: highest
   progress_interval: 1.0   # wall-clock time between progress lines [s]; >= 0 (0 = every step)
 
 

@@ -21,7 +21,11 @@ def hydrostatic_error(P, transform, rho, gravity, level, dx):
             float(np.linalg.norm(p - offset) / np.linalg.norm(offset)))
 
 
-def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator="highest"):
+GAUGE_ESTIMATORS = ("highest", "column", "fill")
+
+
+def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator="highest",
+                 kernel=None, h=None):
     """Water level at each gauge x (METHOD.md §9.3, our choice), from the fluid particles within
     ``|x_i - x_G| <= dx`` that have at least ``min_neighbors`` fluid neighbours (analysis space,
     within ``radius``), plus ``dx/(2 alpha)``:
@@ -33,10 +37,19 @@ def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator=
       passing above the water, which a wave probe does not see as water depth, is not counted.
       Measured on the Lobovsky run (frames at 20 Hz): RMSE 0.042 H at H1 against 0.074 H with
       "highest", but 0.20 H at H4 against 0.175 H (air entrained after the impact opens gaps).
+    * ``"fill"``: a kernel wave probe (needs ``kernel`` and ``h``): the highest point of the
+      vertical line x = x_G where the fluid fill ratio ``sum_f V_hat_f w(r_hat_f - r_hat) >= 1/2``
+      (analysis space; about 1 inside the water, 1/2 on a flat surface), interpolated linearly
+      between samples dx/4 apart; no half-cell is added. Isolated splash particles (fill < 1/2)
+      are not water. Measured on the Lobovsky frames (20 Hz, t sqrt(g/H) <= 11.23), RMSE against
+      each series: H1 0.043, H2 0.117 / 0.154, H3 0.128 / 0.122, H4 0.173 / 0.169 H, against
+      0.102, 0.162 / 0.199, 0.139 / 0.133, 0.180 / 0.178 H with "highest".
 
     nan where no particle qualifies (dry)."""
-    if estimator not in ("column", "highest"):
-        raise ValueError(f"unknown gauge estimator {estimator!r}; known: column, highest")
+    if estimator not in GAUGE_ESTIMATORS:
+        raise ValueError(f"unknown gauge estimator {estimator!r}; known: {', '.join(GAUGE_ESTIMATORS)}")
+    if estimator == "fill":
+        return _fill_levels(P, transform, gauges_x, dx, kernel, h)
     f = P.kind[:P.n_owned] == FLUID
     x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
     out = np.full(len(gauges_x), np.nan)
@@ -62,6 +75,33 @@ def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator=
             gaps = np.flatnonzero(np.diff(zh[ok]) > 2.0 * dx)
             i = ok[gaps[0]] if gaps.size else ok[-1]
         out[k] = z[i] + dx / (2.0 * float(transform.alpha(x[i])))
+    return out
+
+
+def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5):
+    """The ``"fill"`` estimator of :func:`water_levels` (METHOD.md eq. 5 as a kernel sum)."""
+    f = P.kind[:P.n_owned] == FLUID
+    x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
+    out = np.full(len(gauges_x), np.nan)
+    if x.size == 0:
+        return out
+    ph = np.column_stack((x, transform.to_analysis(x, z)))
+    vol = P.vol[:P.n_owned][f]
+    tree = cKDTree(ph)
+    rc = kernel.support_radius(h)
+    zh = np.arange(-0.5 * dx, ph[:, 1].max() + rc + 0.25 * dx, 0.25 * dx)
+    for k, xg in enumerate(gauges_x):           # a handful of gauges, not particles
+        line = np.column_stack((np.full(zh.shape, xg), zh))
+        fill = np.zeros(zh.shape)
+        for m, idx in enumerate(tree.query_ball_point(line, rc)):
+            if idx:
+                fill[m] = np.dot(vol[idx], kernel.w(np.linalg.norm(ph[idx] - line[m], axis=1), h))
+        wet = np.flatnonzero(fill >= threshold)
+        if wet.size == 0 or wet[-1] + 1 >= zh.size:
+            continue
+        i = wet[-1]                              # fill crosses the threshold in (zh[i], zh[i+1]]
+        top = zh[i] + (fill[i] - threshold) / (fill[i] - fill[i + 1]) * (zh[i + 1] - zh[i])
+        out[k] = float(transform.to_real(xg, top))
     return out
 
 

@@ -309,7 +309,9 @@ class Simulation:
             return None
         Q = Particles(got["x"], got["v"], got["p"], got["kind"], np.arange(len(got["x"])),
                       got["vol"])
-        levels = diagnostics.water_levels(Q, self.transform, xs[:len(out.gauges)], self.dx, rc)
+        levels = diagnostics.water_levels(Q, self.transform, xs[:len(out.gauges)], self.dx, rc,
+                                          estimator=out.gauge_estimator, kernel=self.kernel,
+                                          h=self.h)
         probes = diagnostics.pressure_probes(Q, self.transform, [(p.x, p.z) for p in out.probes],
                                              self.kernel, self.h)
         return np.concatenate((levels, probes))

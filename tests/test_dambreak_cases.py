@@ -146,3 +146,29 @@ def test_pressure_picture_of_a_long_channel_is_wide(tmp_path):
         head = f.read(24)
     width, height = struct.unpack(">II", head[16:24])
     assert width > 2.5 * height
+
+
+def test_fill_gauge_reads_still_levels_and_ignores_a_lone_splash(tmp_path):
+    """The kernel wave probe reads the still level of the shipped tanks to 0.05 dx (over the
+    cosine bed, under alpha = 2.5 and sigma), and a single particle 5 dx above the water is not
+    water for it (fill < 1/2) while "highest" would need neighbours to ignore it."""
+    from sph2mpi import diagnostics
+    from sph2mpi.particles import Particles
+    for name, xs in (("hydrostatic_tank", [0.13, 0.25]), ("hydrostatic_ellipsoidal", [0.25]),
+                     ("hydrostatic_cosine_bottom", [0.13, 0.25, 0.37]),
+                     ("sigma_lake_at_rest", [0.5, 5.0, 9.5])):
+        sim = load_case(CASES / f"{name}.yaml")
+        P, level = sim.particles, sim.case.fluid[0].level
+        got = diagnostics.water_levels(P, sim.transform, xs, sim.dx, 0.0, estimator="fill",
+                                       kernel=sim.kernel, h=sim.h)
+        assert np.all(np.abs(got - level) < 0.05 * sim.dx), (name, got - level)
+    sim = load_case(CASES / "hydrostatic_tank.yaml")
+    P = sim.particles
+    k = int(np.argmin(np.abs(P.x[:, 0] - 0.255) + np.abs(P.x[:, 1] - 0.245) + 10 * (P.kind != 0)))
+    x = P.x.copy()
+    x[k, 1] = 0.25 + 5 * sim.dx                  # lift one surface particle 5 dx into the air
+    Q = Particles(x, P.v, P.p, P.kind, P.gid, P.vol)
+    got = diagnostics.water_levels(Q, sim.transform, [0.255], sim.dx, 0.0, estimator="fill",
+                                   kernel=sim.kernel, h=sim.h)[0]
+    # not raised by the splash; the gap it left lowers the level by half a cell there
+    assert 0.25 - 0.6 * sim.dx < got < 0.25 - 0.4 * sim.dx
