@@ -368,7 +368,7 @@ class Simulation:
         frames = 0
         its = []
         t_wall = _time.perf_counter()
-        last_print = -math.inf
+        last_print, printed_step = -math.inf, None
         steps0 = self.step_no
         try:
             while True:
@@ -399,7 +399,7 @@ class Simulation:
                 its.append(info.ksp_iterations)
                 now = _time.perf_counter()
                 if not quiet and root and now - last_print >= case.output.progress_interval:
-                    last_print = now
+                    last_print, printed_step = now, self.step_no
                     print(self._progress(end, now - t_wall, self.step_no - steps0), file=stream,
                           flush=True)
             if write and self.step_no > steps0 and self.t > next_frame - out_dt + 1e-12:
@@ -424,7 +424,7 @@ class Simulation:
                 writer.close()
         wall = _time.perf_counter() - t_wall
         nsteps = self.step_no - steps0
-        if not quiet and root:
+        if not quiet and root and printed_step != self.step_no:   # the final state, once
             print(self._progress(end, wall, nsteps), file=stream, flush=True)
         return RunSummary(self.t, nsteps, frames, wall,
                           self.n_global * nsteps / wall if wall > 0 else 0.0,

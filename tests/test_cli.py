@@ -448,3 +448,16 @@ def test_bad_set_is_one_line(cli, tmp_path, pair, start, words):
     assert len(lines) == 1 and lines[0].startswith(f"sph2mpi: error: {start}"), err
     for w in words:
         assert w in lines[0]
+
+
+@pytest.mark.parametrize("interval, steps_printed", [(0.0, [1, 2, 3]), (1e9, [1, 3])])
+def test_progress_lines_each_step_once(tmp_path, interval, steps_printed):
+    import io
+    import re
+
+    from sph2mpi.simulation import load_case
+    sim = load_case({"output": {"directory": str(tmp_path), "progress_interval": interval}})
+    buf = io.StringIO()
+    sim.run(max_steps=3, write=False, stream=buf)
+    steps = [int(m.group(1)) for m in re.finditer(r"step (\d+)", buf.getvalue())]
+    assert steps == steps_printed
