@@ -92,10 +92,9 @@ def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5):
     zh = np.arange(-0.5 * dx, ph[:, 1].max() + rc + 0.25 * dx, 0.25 * dx)
     for k, xg in enumerate(gauges_x):           # a handful of gauges, not particles
         line = np.column_stack((np.full(zh.shape, xg), zh))
-        fill = np.zeros(zh.shape)
-        for m, idx in enumerate(tree.query_ball_point(line, rc)):
-            if idx:
-                fill[m] = np.dot(vol[idx], kernel.w(np.linalg.norm(ph[idx] - line[m], axis=1), h))
+        pairs = cKDTree(line).sparse_distance_matrix(tree, rc, output_type="coo_matrix")
+        fill = np.bincount(pairs.row, weights=vol[pairs.col] * kernel.w(pairs.data, h),
+                           minlength=zh.size)
         wet = np.flatnonzero(fill >= threshold)
         if wet.size == 0 or wet[-1] + 1 >= zh.size:
             continue
