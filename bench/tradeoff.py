@@ -1,13 +1,14 @@
 """Speed against accuracy: resolution x scheme x PPE tolerance on two hydrostatic tanks.
 
-    ./run bench tradeoff                      # 36 runs to t = 1 s, writes bench/results/tradeoff.csv/.png
+    ./run bench tradeoff                      # 42 runs to t = 1 s, writes bench/results/tradeoff.csv/.png
     ./run bench tradeoff --report             # CSV + plot from the runs finished so far
     ./run bench tradeoff --dx 0.02 0.01 --rtol 1e-6 --end 0.5      # a quick look
 
 Cases: the shipped cosine-bed tank (bottom-fitted, R = 5 cm) and the ellipsoidal tank
 (alpha = 2.5), each at analysis spacings ``--dx`` (default 2, 1 and 0.625 cm; the time step
 ``dt_max`` scales with dx, METHOD.md §5.1), both schemes, and PPE relative tolerances ``--rtol``
-(``-ppe_ksp_rtol``; default 1e-4, 1e-6, 1e-8), run to ``--end`` (default 1 s) by
+(``-ppe_ksp_rtol``; default 1e-4, 1e-6, 1e-8), plus the proposed scheme with the half-cell
+surface pressure (``free_surface.pressure: half_cell``) at 1e-6, run to ``--end`` (default 1 s) by
 ``bench/hydrostatic.py`` in separate processes (``--jobs`` at a time, finished runs cached in
 ``runs/bench_tradeoff/results.jsonl``). Recorded per run: wall time, particles, steps, mean KSP
 iterations and the relative L2 pressure error of seed eq. 27, against the still-water pressure
@@ -37,7 +38,13 @@ CASES = {   # name: (shipped case, transform override or None)
 DX_REF = 0.01          # the shipped cases' spacing, whose dt_max is 5e-4 s
 
 
-def jobs(dxs, rtols, schemes):
+#: the surface-pressure variant (README "Choosing settings"): proposed scheme at this tolerance only
+HALF_CELL_RTOL = 1e-6
+
+
+def jobs(dxs, rtols, schemes, half_cell=True):
+    """Every (case, dx, scheme, rtol) with the shipped ``free_surface.pressure`` (zero), plus the
+    proposed scheme with ``half_cell`` at ``HALF_CELL_RTOL`` (tag suffix ``_half_cell``)."""
     out = []
     for label, (case, _) in CASES.items():
         with open(os.path.join(hydrostatic.ROOT, "cases", case + ".yaml")) as f:
@@ -50,7 +57,18 @@ def jobs(dxs, rtols, schemes):
                                                "time": time_block,
                                                "solver": {"ksp_rtol": rtol}},
                                 f"_dx{dx:g}_rtol{rtol:g}"))
+            if half_cell and "proposed" in schemes:
+                out.append((case, "proposed", {"resolution": {**raw.get("resolution", {}), "dx": dx},
+                                               "time": time_block,
+                                               "solver": {"ksp_rtol": HALF_CELL_RTOL},
+                                               "free_surface": {**raw.get("free_surface", {}),
+                                                                "pressure": "half_cell"}},
+                            f"_dx{dx:g}_rtol{HALF_CELL_RTOL:g}_half_cell"))
     return out
+
+
+def surface_pressure(r):
+    return (r.get("overrides", {}).get("free_surface") or {}).get("pressure", "zero")
 
 
 def label_of(case):
@@ -82,8 +100,10 @@ def plot(rows, path, end):
         for row, (key, ylabel) in enumerate(keys):
             ax = axes[row, col]
             for r in sel:
-                ax.loglog(r["cpu_s"], r[key], markers.get(r["rtol"], "D"),
-                          color=colours[r["scheme"]], ms=5 + 8 * (0.02 - r["dx"]) / 0.02, alpha=0.8)
+                half = r["surface_pressure"] == "half_cell"
+                ax.loglog(r["cpu_s"], r[key], "*" if half else markers.get(r["rtol"], "D"),
+                          color="C2" if half else colours[r["scheme"]],
+                          ms=(3 if half else 0) + 5 + 8 * (0.02 - r["dx"]) / 0.02, alpha=0.8)
                 ax.annotate(f"{100 * r['dx']:g}", (r["cpu_s"], r[key]), fontsize=6,
                             xytext=(3, 3), textcoords="offset points")
             pts = [(r["cpu_s"], r[key]) for r in sel]
@@ -103,6 +123,8 @@ def plot(rows, path, end):
                     ax.plot([], [], "o", color=c, label=s)
                 for t, m in markers.items():
                     ax.plot([], [], m, color="grey", label=f"ksp_rtol {t:g}")
+                ax.plot([], [], "*", color="C2", ms=9,
+                        label=f"proposed, half_cell surface pressure, rtol {HALF_CELL_RTOL:g}")
                 ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -117,17 +139,20 @@ def main(argv=None):
     ap.add_argument("--schemes", nargs="+", default=["proposed", "conventional"])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--fresh", action="store_true")
+    ap.add_argument("--no-half-cell", dest="half_cell", action="store_false",
+                    help="leave out the proposed runs with free_surface.pressure: half_cell")
     ap.add_argument("--report", action="store_true",
                     help="run nothing: write the CSV and plot from the runs finished so far")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "tradeoff.csv"))
     args = ap.parse_args(argv)
     runs_dir = os.path.join(hydrostatic.ROOT, "runs", "bench_tradeoff")
-    results = hydrostatic.run_jobs(jobs(args.dx, args.rtol, args.schemes), args.end, runs_dir,
+    results = hydrostatic.run_jobs(jobs(args.dx, args.rtol, args.schemes, args.half_cell), args.end, runs_dir,
                                    args.jobs, fresh=args.fresh, cached_only=args.report)
     rows = []
     for r in results:
         ov = r.get("overrides", {})
         rows.append({"label": label_of(r["case"]), "case": r["case"], "scheme": r["scheme"],
+                     "surface_pressure": surface_pressure(r),
                      "dx": ov["resolution"]["dx"], "rtol": ov["solver"]["ksp_rtol"],
                      "particles": r.get("particles"), "steps": r.get("steps"),
                      "ksp_iterations_mean": r.get("ksp_iterations_mean"), "wall_s": r.get("wall_s"), "cpu_s": r.get("cpu_s"),
@@ -139,7 +164,7 @@ def main(argv=None):
             for i in pareto([(r["cpu_s"], r[key]) for r in sel]):
                 sel[i]["pareto_" + key] = True
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    keys = ["case", "scheme", "dx", "rtol", "particles", "steps", "ksp_iterations_mean", "cpu_s", "wall_s",
+    keys = ["case", "scheme", "surface_pressure", "dx", "rtol", "particles", "steps", "ksp_iterations_mean", "cpu_s", "wall_s",
             "e_L2", "e_L2_offset_free", "max_speed", "pareto_e_L2", "pareto_e_L2_offset_free", "t",
             "failure"]
     with open(args.out, "w", newline="") as f:
