@@ -37,8 +37,10 @@ VARIANTS = {
 }
 
 
-#: alphas at which the improved variant is run too, to show it equals the seed's there
-ALPHA_CHECKS = (0.25, 2.5, 4.0)
+#: alphas at which the improved variant is run too, to show it equals the seed's there (for
+#: constant alpha both build the same operators, tests/test_real_moments.py; the largest alpha is
+#: the check that costs most and tells most)
+ALPHA_CHECKS = (4.0,)
 
 
 def jobs(alphas, radii, schemes, variants):
