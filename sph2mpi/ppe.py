@@ -139,9 +139,8 @@ class PressureSolver:
         self.comm = PETSc.COMM_WORLD if comm is None else comm
         self.ksp = PETSc.KSP().create(comm=self.comm)
         self.ksp.setOptionsPrefix(prefix)
-        self.ksp.setInitialGuessNonzero(True)
         try:
-            self.ksp.setFromOptions()
+            self._set_from_options()
         except PETSc.Error as exc:
             raise SolverOptionsError(
                 f"solver: PETSc refused the options {_options_text(prefix)}: "
@@ -153,6 +152,15 @@ class PressureSolver:
         self.total_iterations = 0
         self.solves = 0
         self.timings = {"assembly": 0.0, "KSP setup": 0.0, "KSP solve": 0.0}
+
+    def _set_from_options(self):
+        """Options database -> KSP; the previous pressure is the initial guess, except for
+        ``-ppe_ksp_type preonly`` (a direct solve, e.g. with ``-ppe_pc_type lu``), which PETSc
+        refuses to start from a non-zero guess."""
+        self.ksp.setInitialGuessNonzero(True)
+        self.ksp.setFromOptions()
+        if self.ksp.getType() == "preonly":
+            self.ksp.setInitialGuessNonzero(False)
 
     @property
     def ksp_type(self):
@@ -196,7 +204,7 @@ class PressureSolver:
             # the reset drops (viewers such as -ppe_ksp_view)
             if self._sizes_changed(n):
                 self.ksp.reset()
-                self.ksp.setFromOptions()
+                self._set_from_options()
             self.ksp.setOperators(A)
             with event("KSP setup"):
                 self.ksp.setUp()

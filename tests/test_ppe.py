@@ -54,6 +54,22 @@ def test_manufactured_poisson_converges_second_order():
     assert np.all(orders >= 1.8), (errs, orders)
 
 
+def test_direct_solve_with_preonly_lu():
+    """``-ppe_ksp_type preonly -ppe_pc_type lu`` is a direct solve: it starts from a zero guess
+    (PETSc refuses preonly with a non-zero one) and returns the exact solution of a small system."""
+    rng = np.random.default_rng(3)
+    n = 6
+    A = np.diag(np.full(n, 4.0)) + np.diag(np.full(n - 1, -1.0), 1) + np.diag(np.full(n - 1, -1.0), -1)
+    indptr = np.array([0, 2, 5, 8, 11, 14, 16], dtype=np.int32)
+    cols = np.concatenate([np.flatnonzero(A[i]) for i in range(n)]).astype(np.int32)
+    data = np.concatenate([A[i][A[i] != 0] for i in range(n)])
+    b = rng.normal(size=n)
+    s = solver(ksp_type="preonly", pc_type="lu")
+    p = s.solve(indptr, cols, data, b, rng.normal(size=n))
+    assert s.ksp_type == "preonly" and s.pc_type == "lu"
+    np.testing.assert_allclose(p, np.linalg.solve(A, b), rtol=1e-12)
+
+
 def test_options_reach_the_ksp_and_failures_are_reported():
     s = solver(ksp_type="bcgs", pc_type="jacobi")
     assert s.ksp_type == "bcgs" and s.pc_type == "jacobi"
