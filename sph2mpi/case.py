@@ -552,6 +552,7 @@ class OPS(_Node):
     max_shift: float = _f(0.1, _Real(gt=0, le=0.5))
     R: float = _f(0.2, _Real(ge=0))
     n: int = _f(4, _Int(ge=1))
+    velocity_correction: bool = _f(False, _Bool())
 
 
 @dataclass(frozen=True)

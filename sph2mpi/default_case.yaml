@@ -123,6 +123,9 @@ stabilisation:
     max_shift: 0.1         # limiter |delta r_hat| <= max_shift dx; in (0, 0.5] (units of dx)
     R: 0.2                 # tensile-correction amplitude; >= 0
     n: 4                   # tensile-correction exponent; integer >= 1
+    # carry the velocity to the shifted position, v += (dr_hat . grad_hat) v (METHOD.md §7.1);
+    # true or false
+    velocity_correction: false
   ds:                      # dynamic stabilisation, pairwise repulsion (METHOD.md §7.2)
     enabled: false         # true or false
     d_ds: 0.8              # minimum pair distance restored; in (0, 1) (units of dx)

@@ -19,7 +19,7 @@ from .ds import ds_velocity
 from .kernels import Kernel
 from .neighbors import build_neighbors
 from .operators import Stencil, indicators, interpolation, surface_scan
-from .ops import ops_shift, surface_normals
+from .ops import ops_shift, surface_normals, taylor_velocity
 from .particles import FLUID
 from .ppe import sort_rows
 
@@ -67,6 +67,7 @@ class StepConfig:
     ops_R: float = 0.2
     ops_n: int = 4
     ops_max_shift: float = 0.1
+    ops_velocity: bool = False
     ds: bool = False
     ds_d: float = 0.8
     xsph: bool = False
@@ -285,13 +286,20 @@ class ISPH:
         nl = build_neighbors(pos_hat, c.support, n_owned=n)
         st = Stencil(nl, pos_hat, P.vol, c.kernel, c.h)
         g1 = gradient1(st)
-        conc = halo.refresh(_extend(interpolation(st, include_self=False) @ np.ones(P.n), P.n))
+        W = interpolation(st, include_self=False)
+        conc = halo.refresh(_extend(W @ np.ones(P.n), P.n))
         normal = halo.refresh(_extend(surface_normals(g1, conc), P.n))
         x, z = P.x[:n, 0], P.x[:n, 1]
         uh, wh = T.velocity_to_analysis(x, z, P.v[:n, 0], P.v[:n, 1])
         shift = ops_shift(st, normal, surface, splash, fluid, np.hypot(uh, wh), dt, c.dx,
                           c.ops_A, c.ops_R, c.ops_n, c.ops_max_shift)
         f = fluid[:n]
+        if c.ops_velocity:          # v += (dr_hat . grad_hat) v; dummies: Shepard-extended fluid v
+            v_ext = halo.refresh(P.v.copy())
+            wo = ~f
+            v_ext[:n][wo] = (_shepard(W, fluid, wo) @ np.where(fluid[:, None], v_ext, 0.0))[wo]
+            halo.refresh(v_ext)
+            P.v[:n] = np.where(f[:, None], taylor_velocity(g1, v_ext, shift), P.v[:n])
         xh = pos_hat[:n, 0] + shift[:, 0]
         zh = pos_hat[:n, 1] + shift[:, 1]
         P.x[:n, 0] = np.where(f, xh, P.x[:n, 0])

@@ -11,6 +11,9 @@ All in analysis space::
     D_i = A h |v_hat_i| dt;  |dr_i| <= max_shift * dx
 
 Vicinity: non-surface particles within ``r_c - dx/2`` of a surface particle.
+
+Optionally the velocity is carried to the shifted position by a first-order Taylor expansion,
+``v_i += (dr_i . grad_hat) v_i`` (METHOD.md §7.1, last line; Xu et al. 2009, Lind et al. 2012).
 """
 
 import numpy as np
@@ -19,6 +22,22 @@ from numba import njit
 from .kernels import w_dwdr
 
 _COS30 = np.cos(np.pi / 6.0)
+
+
+def taylor_velocity(grad1, v, shift):
+    """``v_i + (dr_i . grad_hat) v_i`` for the owned rows (METHOD.md §7.1): the velocity at the
+    shifted position to first order, with ``grad1`` the corrected analysis-space gradient
+    (eq. 10, exact for linear fields) of the stencil the shift was computed on.
+
+    ``v`` is ``(n_total, 2)`` (owned + ghosts; each component a field of the analysis positions),
+    ``shift`` the ``(n_owned, 2)`` analysis-space shift. Rows with a zero shift are unchanged.
+    """
+    n = shift.shape[0]
+    out = np.array(v[:n], dtype=float)
+    for k in range(2):
+        d = grad1.apply(np.ascontiguousarray(v[:, k]))
+        out[:, k] += shift[:, 0] * d[:, 0] + shift[:, 1] * d[:, 1]
+    return out
 
 
 def surface_normals(grad1, conc):

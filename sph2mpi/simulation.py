@@ -95,7 +95,8 @@ class Simulation:
             fs_threshold=fs.threshold, fs_splash=fs.splash, fs_min_neighbors=fs.min_neighbors,
             fs_scan=fs.scan, fs_pressure=fs.pressure, gamma=st.gamma,
             ops=st.ops.enabled, ops_A=st.ops.A, ops_R=st.ops.R, ops_n=st.ops.n,
-            ops_max_shift=st.ops.max_shift, ds=st.ds.enabled, ds_d=st.ds.d_ds,
+            ops_max_shift=st.ops.max_shift, ops_velocity=st.ops.velocity_correction,
+            ds=st.ds.enabled, ds_d=st.ds.d_ds,
             xsph=st.xsph.enabled, xsph_eps=st.xsph.epsilon,
             xsph_target=st.xsph.target, xsph_walls=st.xsph.walls, cfl=tm.cfl, viscous=tm.viscous,
             gravity_wave=tm.gravity_wave, dt_max=tm.dt_max, fixed_dt=tm.fixed_dt)
