@@ -37,10 +37,11 @@ VARIANTS = {
 }
 
 
-#: alphas at which the improved variant is run too, to show it equals the seed's there (for
-#: constant alpha both build the same operators, tests/test_real_moments.py; the largest alpha is
-#: the check that costs most and tells most)
-ALPHA_CHECKS = (4.0,)
+#: alphas at which the improved variant is run too. For constant alpha both settings build the
+#: same operators (tests/test_real_moments.py); the surface scan flags the same particles at
+#: alpha = 0.5, 1, 2.5 and 4 (20 steps of the tank: same flags, pressure equal to 5e-11 Pa) but not
+#: at 0.25 (measured), so 0.25 is run, and 4 as the check at the top of the range
+ALPHA_CHECKS = (0.25, 4.0)
 
 
 def jobs(alphas, radii, schemes, variants):
@@ -147,7 +148,9 @@ def plot_fields(results, path):
             r = found.get(key)
             if r is None:
                 ax.set_axis_off()
-                ax.set_title(f"{key[0]}, {key[1]}: not run", fontsize=8)
+                ax.set_title(f"{key[0]}, {key[1]}: " + (
+                    "as seed for constant alpha >= 0.5\n(same operators and surface)"
+                    if name == "alpha" and key[1] == "improved" else "not run"), fontsize=8)
                 continue
             fr = read_frames(r["h5"])[-1]
             f = fr["kind"] == 0
@@ -194,12 +197,18 @@ def stability_map(results, path):
         lines += [f"| {name}{unit} | " + " | ".join(f"{s}, {v}" for s, v in cols) + " |",
                   "|---" * (len(cols) + 1) + "|"]
         for v in values:
-            lines.append(f"| {v * scale:g} | " + " | ".join(cell.get(((name, v), s, var), "-")
-                                                       for s, var in cols) + " |")
+            lines.append(f"| {v * scale:g} | " + " | ".join(
+                cell.get(((name, v), s, var),
+                         "(= seed)" if name == "alpha" and var == "improved" and v >= 0.5 else "-")
+                for s, var in cols) + " |")
         lines.append("")
     with open(path, "w") as f:
         f.write("Relative L2 pressure error at the end of each run, offset-free / plain (seed eq. 27,\n"
-                "METHOD.md §6.2); written by `./run bench paper_hydrostatics --extended --report`.\n\n")
+                "METHOD.md §6.2); written by `./run bench paper_hydrostatics --extended --report`.\n"
+                "\"(= seed)\": for constant alpha the improved settings build the seed's operators\n"
+                "(tests/test_real_moments.py) and, from alpha = 0.5 up, flag the same surface in the\n"
+                "still tank (measured); they are run at alpha = "
+                f"{', '.join(f'{a:g}' for a in ALPHA_CHECKS)}. \"-\": not run.\n\n")
         f.write("\n".join(lines))
 
 
