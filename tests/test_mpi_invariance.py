@@ -25,6 +25,14 @@ def dam_over_bump(tmp):
     return scenes.dam_over_bump(tmp, solver={"ksp_rtol": 1e-13, "ksp_atol": 1e-12})
 
 
+def dam_over_bump_ops_velocity(tmp):
+    """The same flow with OPS's velocity correction (ghost and dummy velocities in the shift)."""
+    return scenes.dam_over_bump(tmp, solver={"ksp_rtol": 1e-13, "ksp_atol": 1e-12},
+                                stabilisation={"gamma": 0.01, "ds": {"enabled": True},
+                                               "xsph": {"enabled": True},
+                                               "ops": {"enabled": True, "velocity_correction": True}})
+
+
 def run(case, comm, steps, check_ownership=False):
     sim = load_case(case, comm=comm)
     n0 = sim.n_particles
@@ -47,7 +55,8 @@ def compare(par, ser):
 
 
 @pytest.mark.mpi(nprocs=(2, 3))
-@pytest.mark.parametrize("make, steps", [(cosine_tank, 40), (dam_over_bump, 300)])
+@pytest.mark.parametrize("make, steps", [(cosine_tank, 40), (dam_over_bump, 300),
+                                         (dam_over_bump_ops_velocity, 150)])
 def test_rank_count_invariance(comm, tmp_path_factory, make, steps):
     from mpi4py import MPI
     tmp = comm.bcast(str(tmp_path_factory.mktemp("inv")) if comm.rank == 0 else None)
