@@ -115,6 +115,8 @@ def main(argv=None):
     except UsageError as exc:
         print(f"sph2mpi: error: {exc}\n{USAGE}", end="", file=sys.stderr)
         return 2
+    from .runtime import single_threaded_blas
+    single_threaded_blas()                  # before numpy is imported (petsc4py imports it)
     import petsc4py
     petsc4py.init([sys.argv[0]] + petsc_argv)
 

@@ -5,6 +5,8 @@ Never called on import: a library must not change its host process behind its ba
 
 import ctypes
 import ctypes.util
+import os
+import sys
 
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_MAX = -4
@@ -32,3 +34,20 @@ def tune_malloc():
     ok = mallopt(_M_MMAP_MAX, 0) == 1
     ok &= mallopt(_M_TRIM_THRESHOLD, 2 ** 31 - 1) == 1
     return bool(ok)
+
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def single_threaded_blas():
+    """One BLAS thread per process (MPI ranks already use the cores): sets the thread-count
+    variables that are not set already, which works only before numpy is first imported; returns
+    whether it could. A multithreaded OpenBLAS keeps its worker threads spinning after each small
+    dense product and takes the cores from the rank's own work and from hypre (a CADAM step,
+    one process: 0.44 s with the default threads, 0.26 s with one, measured while the CPU was shared;
+    ``./run`` sets the same variables)."""
+    if "numpy" in sys.modules:
+        return False
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+    return True

@@ -461,3 +461,24 @@ def test_progress_lines_each_step_once(tmp_path, interval, steps_printed):
     sim.run(max_steps=3, write=False, stream=buf)
     steps = [int(m.group(1)) for m in re.finditer(r"step (\d+)", buf.getvalue())]
     assert steps == steps_printed
+
+
+def test_blas_threads_set_only_before_numpy():
+    """``python -m sph2mpi`` asks for one BLAS thread per process (sph2mpi.runtime), unless the
+    user set the variable; it can only do so before numpy is imported."""
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                                           "MKL_NUM_THREADS")}
+    code = ("import os, sys; from sph2mpi.runtime import single_threaded_blas as f; "
+            "import sph2mpi.__main__ as m; m.split_argv(['c.yaml', '--steps', '1']); "
+            "assert 'numpy' not in sys.modules; assert f(); "
+            "print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])")
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["1", "1"]
+    r = subprocess.run([sys.executable, "-c", code], env={**env, "OPENBLAS_NUM_THREADS": "4"},
+                       capture_output=True, text=True)
+    assert r.stdout.split() == ["4", "1"]
+    late = ("import numpy, os; from sph2mpi.runtime import single_threaded_blas as f; "
+            "print(f(), os.environ.get('OPENBLAS_NUM_THREADS'))")
+    r = subprocess.run([sys.executable, "-c", late], env=env, capture_output=True, text=True)
+    assert r.stdout.split() == ["False", "None"]
