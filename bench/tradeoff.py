@@ -86,6 +86,13 @@ def pareto(points):
     return front
 
 
+def comparable(rows, label, key):
+    """The finished runs of one case that ``key`` measures: the offset-free error removes the p = 0
+    surface offset, which the half-cell runs do not have, so they appear in the plain error only."""
+    return [r for r in rows if r["label"] == label and not r["failure"]
+            and not (key == "e_L2_offset_free" and r["surface_pressure"] == "half_cell")]
+
+
 def plot(rows, path, end):
     import matplotlib
     matplotlib.use("Agg")
@@ -96,8 +103,8 @@ def plot(rows, path, end):
     markers = {1e-4: "v", 1e-6: "o", 1e-8: "s"}
     colours = {"proposed": "C0", "conventional": "C1"}
     for col, label in enumerate(CASES):
-        sel = [r for r in rows if r["label"] == label and not r["failure"]]
         for row, (key, ylabel) in enumerate(keys):
+            sel = comparable(rows, label, key)
             ax = axes[row, col]
             for r in sel:
                 half = r["surface_pressure"] == "half_cell"
@@ -160,7 +167,7 @@ def main(argv=None):
                      "max_speed": r.get("max_speed"), "t": r.get("t"), "failure": r.get("failure", "")})
     for label in CASES:
         for key in ("e_L2", "e_L2_offset_free"):
-            sel = [r for r in rows if r["label"] == label and not r["failure"]]
+            sel = comparable(rows, label, key)
             for i in pareto([(r["cpu_s"], r[key]) for r in sel]):
                 sel[i]["pareto_" + key] = True
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
