@@ -50,19 +50,16 @@ def jobs(dxs, rtols, schemes, half_cell=True):
         with open(os.path.join(hydrostatic.ROOT, "cases", case + ".yaml")) as f:
             raw = yaml.safe_load(f)
         for dx in sorted(dxs, reverse=True):
-            time_block = {**raw["time"], "dt_max": raw["time"]["dt_max"] * dx / DX_REF}
+            base = {"resolution": {**raw.get("resolution", {}), "dx": dx},
+                    "time": {**raw["time"], "dt_max": raw["time"]["dt_max"] * dx / DX_REF}}
             for scheme in schemes:
                 for rtol in rtols:
-                    out.append((case, scheme, {"resolution": {**raw.get("resolution", {}), "dx": dx},
-                                               "time": time_block,
-                                               "solver": {"ksp_rtol": rtol}},
+                    out.append((case, scheme, {**base, "solver": {"ksp_rtol": rtol}},
                                 f"_dx{dx:g}_rtol{rtol:g}"))
             if half_cell and "proposed" in schemes:
-                out.append((case, "proposed", {"resolution": {**raw.get("resolution", {}), "dx": dx},
-                                               "time": time_block,
-                                               "solver": {"ksp_rtol": HALF_CELL_RTOL},
-                                               "free_surface": {**raw.get("free_surface", {}),
-                                                                "pressure": "half_cell"}},
+                out.append((case, "proposed",
+                            {**base, "solver": {"ksp_rtol": HALF_CELL_RTOL},
+                             "free_surface": {**raw.get("free_surface", {}), "pressure": "half_cell"}},
                             f"_dx{dx:g}_rtol{HALF_CELL_RTOL:g}_half_cell"))
     return out
 

@@ -36,9 +36,9 @@ fluid:
 scheme: proposed
 
 # min_neighbors 16 (default 8): a fluid particle with fewer neighbours is a splash particle (p = 0,
-# no SPH(2)). With 8 the broken-up sheet near the front tip kept a few interior particles without a
-# proper neighbourhood, whose PPE rows blew up at t = 6.93 s (x = 18.9 m; also with time.cfl 0.05);
-# with 16 the run gets to t = 8.09 s, where the same happens at x = 19.7 m (measured, 2 ranks).
+# no SPH(2)). With 8 the run blew up at the broken front tip at t = 6.93 s (x = 18.9 m; also with
+# time.cfl 0.05); with 16 it gets to t = 8.09 s, where the same happens at x = 19.7 m (measured,
+# 2 ranks): a growing mode of the pressure projection at a clumped interior particle (README).
 free_surface: {pressure: half_cell, min_neighbors: 16}
 
 stabilisation:
