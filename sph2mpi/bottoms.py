@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import CubicSpline
 
 __all__ = [
@@ -224,6 +225,38 @@ def _smoothstep_int(t):
     return np.where(t >= 1.0, t - 0.5, inner)
 
 
+@njit(cache=True)
+def _piecewise_rows(x, xk, ds, l, h0, order, out):
+    """``h`` (order 0), ``h'`` (1) or ``h''`` (2) of :class:`PiecewiseLinear` at every ``x``: the
+    sums over the kinks of ``_smoothstep_int``, ``_smoothstep`` and ``_smoothstep_d`` (their numpy
+    forms above are the reference, tests/test_bottoms.py)."""
+    for i in range(x.shape[0]):
+        acc = 0.0
+        for k in range(xk.shape[0]):
+            t = (x[i] - xk[k] + l) / (2.0 * l)
+            if order == 0:
+                if t >= 1.0:
+                    v = t - 0.5
+                elif t <= 0.0:
+                    v = 0.0
+                else:
+                    v = t ** 4 * (t * (t - 3.0) + 2.5)
+            elif t <= 0.0 or t >= 1.0:
+                v = 1.0 if (order == 1 and t >= 1.0) else 0.0
+            elif order == 1:
+                v = t * t * t * (t * (6.0 * t - 15.0) + 10.0)
+            else:
+                u = t * (1.0 - t)
+                v = 30.0 * u * u
+            acc += ds[k] * v
+        if order == 0:
+            out[i] = h0 + 2.0 * l * acc
+        elif order == 1:
+            out[i] = acc
+        else:
+            out[i] = acc / (2.0 * l)
+
+
 @dataclass(frozen=True)
 class PiecewiseLinear(Bottom):
     """Piecewise-linear bed with every slope jump smoothed by a C2 quintic smoothstep (METHOD.md §9.3).
@@ -313,22 +346,25 @@ class PiecewiseLinear(Bottom):
         object.__setattr__(self, "_xk", xk)
         object.__setattr__(self, "_ds", ds)
 
-    def _t(self, x):
+    def _eval(self, x, order):
         x = _as_float_array(x)
-        l = self.smooth_width
-        return (x[..., None] - self._xk + l) / (2.0 * l)
+        flat = np.ascontiguousarray(x.reshape(-1))
+        out = np.empty_like(flat)
+        _piecewise_rows(flat, self._xk, self._ds, self.smooth_width, self._h0, order, out)
+        return out.reshape(x.shape) if x.ndim else float(out[0])
 
     def h(self, x):
-        """``h = h_0 + sum_k ds_k 2l P(t_k)`` (METHOD.md §9.3, analytic smoothing)."""
-        return self._h0 + 2.0 * self.smooth_width * (_smoothstep_int(self._t(x)) @ self._ds)
+        """``h = h_0 + sum_k ds_k 2l P(t_k)``, ``t_k = (x - x_k + l) / (2l)`` (METHOD.md §9.3,
+        analytic smoothing)."""
+        return self._eval(x, 0)
 
     def dh(self, x):
         """``h' = sum_k ds_k S(t_k)`` (METHOD.md §9.3)."""
-        return _smoothstep(self._t(x)) @ self._ds
+        return self._eval(x, 1)
 
     def d2h(self, x):
         """``h'' = sum_k ds_k S'(t_k) / (2l)``, bounded by 1.875 |ds_k|/(2l) (METHOD.md §9.3)."""
-        return (_smoothstep_d(self._t(x)) @ self._ds) / (2.0 * self.smooth_width)
+        return self._eval(x, 2)
 
     @property
     def kinks(self):

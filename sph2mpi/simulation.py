@@ -124,7 +124,8 @@ class Simulation:
         when needed, build the ghost layer, advance; returns the :class:`~sph2mpi.isph.StepInfo`.
         ``until``: a time not to step past: the step ends on it when it is at most one step away
         and takes half the remaining time when it is less than two steps away (so the last step
-        is never a sliver)."""
+        is never a sliver); both within 1e-9 dt, so that rounding in the accumulated time does not
+        change the steps: a run that ends at t1 steps as one going on past t1 does, bit for bit."""
         s = self._ensure_stepper()
         dec = self.dec
         P = dec.migrate(self.particles)
@@ -135,18 +136,21 @@ class Simulation:
                 P = dec.balance(P)
                 self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
         dt = s.time_step(P, reduce_min=dec.min)
+        lands = False
         if until is not None:
             rest = until - self.t
             if rest <= dt * (1.0 + 1e-9):
-                dt = rest
-            elif rest < 2.0 * dt:
+                lands = True                    # a step within rounding of the rest keeps its dt
+                if rest < dt * (1.0 - 1e-9):    # (so the state equals that of a run going on)
+                    dt = rest
+            elif rest < 2.0 * dt * (1.0 - 1e-9):
                 dt = 0.5 * rest
         G, halo = dec.halo(P)
         self.particles = G                      # if the step fails, its state is written as is
         self._failing = (self.t + dt, self.step_no + 1)
         info = s.step(G, dt, self.t, self.step_no, halo)
         self.particles = G.subset(np.arange(G.n_owned)) if G.n_owned < G.n else G
-        self.t += dt
+        self.t = until if lands else self.t + dt
         self.step_no += 1
         self.last_info = info
         return info

@@ -248,3 +248,21 @@ def test_kinks_exactly_two_widths_apart_are_allowed():
     b = PiecewiseLinear([(0.0, 0.0), (0.06, 0.06), (1.0, 0.06)], smooth_width=0.03)
     np.testing.assert_allclose(b.dh(0.03), 1.0, rtol=1e-12)
     np.testing.assert_allclose(b.h(0.5), 0.06, rtol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["sill", "ramp"])
+def test_piecewise_linear_numba_rows_match_numpy_reference(name):
+    """The compiled kink sums equal METHOD.md §9.3's formulas written with the module's numpy
+    smoothstep functions, on both sides of and inside every smoothing window."""
+    from sph2mpi import bottoms as B
+    b, (lo, hi), _ = CASES[name]
+    x = np.concatenate((np.random.default_rng(2).uniform(lo, hi, 4000), b.kinks[0],
+                        b.kinks[0] - b.smooth_width, b.kinks[0] + b.smooth_width))
+    t = (x[:, None] - b.kinks[0] + b.smooth_width) / (2.0 * b.smooth_width)
+    ds = b.kinks[1]
+    h0 = b.points[0][1]
+    np.testing.assert_allclose(b.h(x), h0 + 2.0 * b.smooth_width * (B._smoothstep_int(t) @ ds),
+                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(b.dh(x), B._smoothstep(t) @ ds, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(b.d2h(x), (B._smoothstep_d(t) @ ds) / (2.0 * b.smooth_width),
+                               rtol=0, atol=1e-12)

@@ -1,6 +1,6 @@
 """Restart (issue 6): ``python -m sph2mpi case.yaml --restart runs/NAME/NAME.h5`` continues from the
 last complete frame. A run killed with SIGKILL and restarted ends where the uninterrupted run ends
-(to 1e-10; in fact bit for bit: every frame leaves the owned particles in id order and stores the
+(to 1e-10; in fact bit for bit, also on several ranks: every frame leaves the owned particles in id order and stores the
 output schedule, the slab edges and each particle's rank); a restart on another rank count runs;
 a file that does not fit the case is refused with one line."""
 
