@@ -27,7 +27,7 @@ Written to ``bench/results/``:
 
 Gauge estimator: each case's ``output.gauge_estimator`` (``diagnostics.water_levels``): "highest"
 (METHOD.md §9.3: the highest fluid particle within one dx of the gauge that has at least 5 fluid
-neighbours, plus dx/(2 alpha)) for the sill and CADAM, "fill" (a kernel wave probe) for Lobovsky;
+neighbours, plus dx/(2 alpha)) for the sill and CADAM, "volume" (the kernel-smoothed water volume over the gauge as a depth) for Lobovsky;
 nan (dry) where there is none, read as depth 0.
 """
 

@@ -33,10 +33,12 @@ time:
 output:
   interval: 0.05
   gauge_interval: 0.005
-  # the kernel wave probe: re-reading the dx = 5 mm run's frames (20 Hz) it gives RMSE 0.043,
-  # 0.117 / 0.154, 0.128 / 0.122, 0.173 / 0.169 H at H1-H4 against 0.102, 0.162 / 0.199,
-  # 0.139 / 0.133, 0.180 / 0.178 H with "highest" (sph2mpi.diagnostics.water_levels)
-  gauge_estimator: fill
+  # the water volume over the gauge as a depth (what a resistive probe integrates): re-reading the
+  # dx = 5 mm run's frames (20 Hz), RMSE H1 0.042, H2 0.141 / 0.056, H3 0.114 / 0.107, H4 0.155 /
+  # 0.153 H; the highest fill >= 1/2 ("fill") 0.042, 0.117 / 0.155, 0.129 / 0.123, 0.173 / 0.169 H
+  # at 20 Hz but 0.087 H at H1 sampled every 5 ms (it reads the jet overturning above the probe);
+  # "highest" 0.074 ... 0.175 H (sph2mpi.diagnostics.water_levels)
+  gauge_estimator: volume
   fields: [position, velocity, pressure, kind, id, free_surface]
   gauges:
     - {name: H1, x: 0.300}

@@ -631,7 +631,7 @@ class Output(_Node):
     gauges: tuple[Gauge, ...] = _f((), _Items(Gauge))
     probes: tuple[Probe, ...] = _f((), _Items(Probe))
     gauge_interval: float | None = _f(None, _Real(gt=0, optional=True))
-    gauge_estimator: str = _f("highest", _Str(("highest", "column", "fill"), what="gauge estimator"))
+    gauge_estimator: str = _f("highest", _Str(("highest", "column", "fill", "volume"), what="gauge estimator"))
     progress_interval: float = _f(1.0, _Real(ge=0))
 
     def _check(self, path):

@@ -168,6 +168,8 @@ output:                    # frames, gauges, progress lines
   #   column   the top of the particle column standing on the bed (a jet above it is not water)
   #   fill     a kernel wave probe: the highest point of the line x = x_gauge where the fluid kernel sum
   #            reaches 1/2 (Lobovsky frames: RMSE lower than "highest" at every probe, 0.043 against 0.102 H at H1)
+  #   volume   the fluid volume over the gauge as a depth (the fill ratio integrated over the vertical line):
+  #            jets and spray count with their volume, not their height (what a resistive wave probe reads)
   gauge_estimator: highest
   progress_interval: 1.0   # wall-clock time between progress lines [s]; >= 0 (0 = every step)
 

@@ -21,7 +21,7 @@ def hydrostatic_error(P, transform, rho, gravity, level, dx):
             float(np.linalg.norm(p - offset) / np.linalg.norm(offset)))
 
 
-GAUGE_ESTIMATORS = ("highest", "column", "fill")
+GAUGE_ESTIMATORS = ("highest", "column", "fill", "volume")
 
 
 def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator="highest",
@@ -43,13 +43,22 @@ def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator=
       between samples dx/4 apart; no half-cell is added. Isolated splash particles (fill < 1/2)
       are not water. Measured on the Lobovsky frames (20 Hz, t sqrt(g/H) <= 11.23), RMSE against
       each series: H1 0.043, H2 0.117 / 0.154, H3 0.128 / 0.122, H4 0.173 / 0.169 H, against
-      0.102, 0.162 / 0.199, 0.139 / 0.133, 0.180 / 0.178 H with "highest".
+      0.102, 0.162 / 0.199, 0.139 / 0.133, 0.180 / 0.178 H with "highest". Sampled every step
+      it also reads the jets that overturn above the probe (Lobovsky H1 at 200 Hz: 0.087 H).
+    * ``"volume"``: the water volume per unit length at x_G as a depth: the fill ratio integrated
+      over the whole vertical line, ``D_hat = int sum_f V_hat_f w(r_hat_f - r_hat) dz_hat``
+      (= ``sum_f V_hat_f`` times the kernel's marginal at ``x_f - x_G``; analysis space, the bed at
+      ``z_hat = 0``), mapped to real space at x_G. What a resistive or capacitive wave probe
+      integrates: a jet or spray above the water counts with its volume, not its height; air
+      entrained below the surface lowers the reading. Re-reading the Lobovsky frames: H1 0.042,
+      H2 0.141 / 0.056, H3 0.114 / 0.107, H4 0.155 / 0.153 H. Dry (nan) where the fill ratio
+      nowhere reaches 1/2, as for ``"fill"``.
 
     nan where no particle qualifies (dry)."""
     if estimator not in GAUGE_ESTIMATORS:
         raise ValueError(f"unknown gauge estimator {estimator!r}; known: {', '.join(GAUGE_ESTIMATORS)}")
-    if estimator == "fill":
-        return _fill_levels(P, transform, gauges_x, dx, kernel, h)
+    if estimator in ("fill", "volume"):
+        return _fill_levels(P, transform, gauges_x, dx, kernel, h, integral=estimator == "volume")
     f = P.kind[:P.n_owned] == FLUID
     x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
     out = np.full(len(gauges_x), np.nan)
@@ -78,8 +87,9 @@ def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator=
     return out
 
 
-def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5):
-    """The ``"fill"`` estimator of :func:`water_levels` (METHOD.md eq. 5 as a kernel sum)."""
+def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5, integral=False):
+    """The ``"fill"`` and ``"volume"`` estimators of :func:`water_levels` (METHOD.md eq. 5 as a
+    kernel sum on the vertical line through each gauge, samples dx/4 apart in analysis space)."""
     f = P.kind[:P.n_owned] == FLUID
     x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
     out = np.full(len(gauges_x), np.nan)
@@ -89,7 +99,8 @@ def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5):
     vol = P.vol[:P.n_owned][f]
     tree = cKDTree(ph)
     rc = kernel.support_radius(h)
-    zh = np.arange(-0.5 * dx, ph[:, 1].max() + rc + 0.25 * dx, 0.25 * dx)
+    step = 0.25 * dx
+    zh = np.arange(min(-0.5 * dx, ph[:, 1].min() - rc - step), ph[:, 1].max() + rc + step, step)
     for k, xg in enumerate(gauges_x):           # a handful of gauges, not particles
         line = np.column_stack((np.full(zh.shape, xg), zh))
         pairs = cKDTree(line).sparse_distance_matrix(tree, rc, output_type="coo_matrix")
@@ -98,8 +109,11 @@ def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5):
         wet = np.flatnonzero(fill >= threshold)
         if wet.size == 0 or wet[-1] + 1 >= zh.size:
             continue
-        i = wet[-1]                              # fill crosses the threshold in (zh[i], zh[i+1]]
-        top = zh[i] + (fill[i] - threshold) / (fill[i] - fill[i + 1]) * (zh[i + 1] - zh[i])
+        if integral:                             # fill is 0 at both ends of the line
+            top = float(np.sum(fill) * step)
+        else:
+            i = wet[-1]                          # fill crosses the threshold in (zh[i], zh[i+1]]
+            top = zh[i] + (fill[i] - threshold) / (fill[i] - fill[i + 1]) * (zh[i + 1] - zh[i])
         out[k] = float(transform.to_real(xg, top))
     return out
 

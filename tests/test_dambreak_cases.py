@@ -112,9 +112,11 @@ def test_xsph_does_not_act_as_bed_friction(tmp_path):
 
 def test_gauge_estimators_on_a_column_with_a_jet_above():
     """A 10-row column on the bed and a 3-row blob 5 dx above it (a jet): "highest" reads the
-    blob, "column" the column; nothing on the bed reads dry (nan) for "column"."""
+    blob, "column" the column, "volume" the 13 rows' volume as a depth; nothing on the bed reads
+    dry (nan) for "column" and 3 rows for "volume"."""
     from sph2mpi import diagnostics
     from sph2mpi.particles import Particles
+    from sph2mpi.kernels import get_kernel
     from sph2mpi.transforms import make_transform
     dx = 0.01
     xs, zs = np.meshgrid((np.arange(10) + 0.5) * dx, (np.arange(10) + 0.5) * dx, indexing="ij")
@@ -130,6 +132,10 @@ def test_gauge_estimators_on_a_column_with_a_jet_above():
         colm = diagnostics.water_levels(P, T, [0.05], dx, 3 * dx, estimator="column")[0]
         assert high == pytest.approx(want_high, abs=1e-9)
         assert (np.isnan(colm) and np.isnan(want_col)) or colm == pytest.approx(want_col, abs=1e-9)
+        kern = get_kernel("wendland_c2")
+        vol = diagnostics.water_levels(P, T, [0.05], dx, 3 * dx, estimator="volume",
+                                       kernel=kern, h=1.5 * dx)[0]
+        assert vol == pytest.approx(n / 10 * dx, abs=0.05 * dx)     # the lattice's kernel sum
     with pytest.raises(ValueError, match="unknown gauge estimator"):
         diagnostics.water_levels(P, T, [0.05], dx, 3 * dx, estimator="max")
 
@@ -150,7 +156,7 @@ def test_pressure_picture_of_a_long_channel_is_wide(tmp_path):
 
 def test_fill_gauge_reads_still_levels_and_ignores_a_lone_splash(tmp_path):
     """The kernel wave probe reads the still level of the shipped tanks to 0.05 dx (over the
-    cosine bed, under alpha = 2.5 and sigma), and a single particle 5 dx above the water is not
+    cosine bed, under alpha = 2.5 and sigma; the volume probe to 0.1 dx), and a single particle 5 dx above the water is not
     water for it (fill < 1/2) while "highest" would need neighbours to ignore it."""
     from sph2mpi import diagnostics
     from sph2mpi.particles import Particles
@@ -159,9 +165,13 @@ def test_fill_gauge_reads_still_levels_and_ignores_a_lone_splash(tmp_path):
                      ("sigma_lake_at_rest", [0.5, 5.0, 9.5])):
         sim = load_case(CASES / f"{name}.yaml")
         P, level = sim.particles, sim.case.fluid[0].level
-        got = diagnostics.water_levels(P, sim.transform, xs, sim.dx, 0.0, estimator="fill",
-                                       kernel=sim.kernel, h=sim.h)
-        assert np.all(np.abs(got - level) < 0.05 * sim.dx), (name, got - level)
+        for est in ("fill", "volume"):
+            got = diagnostics.water_levels(P, sim.transform, xs, sim.dx, 0.0, estimator=est,
+                                           kernel=sim.kernel, h=sim.h)
+            # "volume" is a kernel-weighted mean depth around x_G: over the cosine bed it is
+            # 0.05-0.08 dx below the local depth (curvature times the kernel's second moment)
+            tol = 0.05 if est == "fill" else 0.1
+            assert np.all(np.abs(got - level) < tol * sim.dx), (name, est, got - level)
     sim = load_case(CASES / "hydrostatic_tank.yaml")
     P = sim.particles
     k = int(np.argmin(np.abs(P.x[:, 0] - 0.255) + np.abs(P.x[:, 1] - 0.245) + 10 * (P.kind != 0)))
