@@ -44,6 +44,8 @@ stabilisation:
 time:
   end: 40.0
   dt_max: 2.5e-3           # 5e-4 s per cm of dx
+  cfl: 0.2                 # the flood runs at 4-5 m/s: with 0.1 the CFL bound sets dt (1.3e-3 s)
+                           # and 40 s took 2461 s on 2 ranks; 0.2 halves the steps (see README)
 
 output:
   interval: 0.5
