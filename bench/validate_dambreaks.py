@@ -4,6 +4,7 @@
     ./run bench validate_dambreaks --cases dambreak_lobovsky --ranks 2
     ./run bench validate_dambreaks --report            # tables and plots from finished runs only
     ./run bench validate_dambreaks --quick             # the quick variants (a smoke test)
+    ./run bench validate_dambreaks --estimators        # every gauge estimator on the saved frames
 
 An interrupted run (no summary yet, frames on disk) is continued with ``--restart`` the next time
 (the summary's wall time is then that of the last segment only, marked ``restarted``).
@@ -257,6 +258,51 @@ def analyse(runs, summaries):
         print(f"{r['case']:40s} {r['gauge']:4s} {r['reference']:32s} {r['rmse']:.4f} ({r['quantity']})")
 
 
+def estimator_table(runs, path):
+    """Every gauge estimator of ``diagnostics.water_levels`` re-read from the saved frames of the
+    finished Lobovsky and CADAM runs (so at the frames' sampling: 20 Hz and 2 Hz, not the live
+    gauges'): RMSE per estimator, gauge and measured series, written to ``path`` (CSV)."""
+    from sph2mpi import diagnostics
+    from sph2mpi.output import read_frames
+    from sph2mpi.particles import Particles
+    from sph2mpi.simulation import load_case
+    rows = []
+    for name in ("dambreak_lobovsky", "dambreak_cadam_bump"):
+        if gauges_of(runs, name) is None:
+            continue
+        sim = load_case(os.path.join(runs, name, name + ".yaml"))
+        gauges = sim.case.output.gauges
+        xs = [g.x for g in gauges]
+        rc = sim.kernel.support_radius(sim.h)
+        frames = read_frames(os.path.join(runs, name, name + ".h5"))
+        t = np.array([f["time"] for f in frames])
+        states = [Particles(f["position"], f["velocity"], f["pressure"], f["kind"], f["id"],
+                            f["volume"]) for f in frames]
+        for est in diagnostics.GAUGE_ESTIMATORS:
+            lev = np.array([diagnostics.water_levels(P, sim.transform, xs, sim.dx, rc,
+                                                     estimator=est, kernel=sim.kernel, h=sim.h)
+                            for P in states])
+            for k, g in enumerate(gauges):
+                if name == "dambreak_lobovsky":
+                    y, refs, unit = np.nan_to_num(lev[:, k], nan=0.0) / LOBOVSKY_H, \
+                        lobovsky_data()[g.name], "water level / H"
+                else:
+                    y = np.maximum(np.nan_to_num(lev[:, k] - bed_at(name, g.x), nan=0.0), 0.0)
+                    refs, unit = cadam_data()[g.name], "depth [m]"
+                for ref, (tr, hr) in refs.items():
+                    e, npts = rmse(t, y, tr, hr)
+                    rows.append({"case": name, "estimator": est, "gauge": g.name, "reference": ref,
+                                 "quantity": unit, "rmse": e, "points": npts,
+                                 "frame_interval_s": float(np.median(np.diff(t)))})
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["case", "estimator", "gauge", "reference", "quantity",
+                                          "rmse", "points", "frame_interval_s"])
+        w.writeheader()
+        w.writerows(rows)
+    for r in rows:
+        print(f"{r['case']:20s} {r['estimator']:8s} {r['gauge']:4s} {r['reference']:8s} {r['rmse']:.4f}")
+
+
 def pressure_snapshot(runs, variants, t_snap, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -294,8 +340,14 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="the cases' quick variants (smoke test)")
     ap.add_argument("--fresh", action="store_true", help="run again even if a summary exists")
     ap.add_argument("--report", action="store_true", help="no runs: tables and plots from finished runs")
+    ap.add_argument("--estimators", action="store_true",
+                    help="no runs: every gauge estimator re-read from the finished runs' frames "
+                         "(bench/results/dambreaks_estimators.csv)")
     args = ap.parse_args(argv)
     runs = os.path.join(ROOT, "runs", "validate_dambreaks" + ("_quick" if args.quick else ""))
+    if args.estimators:
+        estimator_table(runs, os.path.join(RESULTS, "dambreaks_estimators.csv"))
+        return 0
     summaries = {}
     for name in args.cases:
         if args.report:
