@@ -24,7 +24,8 @@ Written to ``bench/results/``:
 * ``dambreaks_<name>.png``: water level against time per gauge, simulation lines over the measured
   points; the sill's two variants side by side (no measured series is available to us);
   ``dambreaks_sill_pressure.png``: the pressure field of both sill variants at t = 3.6 s (the seed's
-  Fig. 10).
+  Fig. 10); ``dambreaks_lobovsky_fields.png`` and ``dambreaks_cadam_fields.png``: the pressure
+  field at four times.
 
 Gauge estimator: each case's ``output.gauge_estimator`` (``diagnostics.water_levels``): "highest"
 (METHOD.md §9.3: the highest fluid particle within one dx of the gauge that has at least 5 fluid
@@ -248,6 +249,14 @@ def analyse(runs, summaries):
                     rows.append({"case": n, "gauge": gname, "reference": "none (std of level, t >= 20 s)",
                                  "quantity": "level oscillation [m]", "rmse": amp,
                                  "points": int(late.sum()), **info(n)})
+    scale = np.sqrt(LOBOVSKY_H / 9.81)
+    field_snapshots(runs, "dambreak_lobovsky", [2 * scale, 4 * scale, 6 * scale, 8 * scale],
+                    os.path.join(RESULTS, "dambreaks_lobovsky_fields.png"),
+                    "Lobovsky H = 0.3 m (t sqrt(g/H) = 2, 4, 6, 8)", (-0.02, 1.63), (-0.02, 0.6),
+                    1.5 * 1000 * 9.81 * LOBOVSKY_H, aspect="equal")
+    field_snapshots(runs, "dambreak_cadam_bump", [2.0, 5.0, 10.0, 20.0],
+                    os.path.join(RESULTS, "dambreaks_cadam_fields.png"),
+                    "CADAM bump", (-0.2, 38.2), (-0.1, 1.0), 8000.0)
     keys = ["case", "gauge", "reference", "quantity", "rmse", "points", "dx", "particles", "ranks",
             "wall_s", "steps", "t_end"]
     with open(os.path.join(RESULTS, "dambreaks_rmse.csv"), "w", newline="") as f:
@@ -328,6 +337,38 @@ def pressure_snapshot(runs, variants, t_snap, path):
         ax.set_ylim(-0.01, 0.15)
         ax.set_ylabel("z [m]")
     np.atleast_1d(axes)[-1].set_xlabel("x [m]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def field_snapshots(runs, name, times, path, title, xlim, zlim, pmax, aspect=None):
+    """The pressure field of one finished run at the frames nearest to ``times`` [s], one panel
+    each (fluid coloured by pressure, walls grey)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from sph2mpi.output import read_frames
+    if gauges_of(runs, name) is None:
+        return
+    frames = read_frames(os.path.join(runs, name, name + ".h5"))
+    ft = np.array([f["time"] for f in frames])
+    width = 12 if aspect is None else 5.5
+    fig, axes = plt.subplots(len(times), 1, figsize=(width, 2.2 * len(times)), squeeze=False)
+    for ax, t in zip(axes[:, 0], times):
+        fr = frames[int(np.argmin(np.abs(ft - t)))]
+        x, fl = fr["position"], fr["kind"] == 0
+        sc = ax.scatter(x[fl, 0], x[fl, 1], c=fr["pressure"][fl], s=0.6, cmap="viridis", vmin=0,
+                        vmax=pmax, linewidths=0)
+        ax.scatter(x[~fl, 0], x[~fl, 1], c="0.75", s=0.3, linewidths=0)
+        fig.colorbar(sc, ax=ax, label="p [Pa]", fraction=0.03)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*zlim)
+        if aspect is not None:
+            ax.set_aspect(aspect)
+        ax.set_title(f"{title}: t = {fr['time']:.2f} s", fontsize=9)
+        ax.set_ylabel("z [m]")
+    axes[-1, 0].set_xlabel("x [m]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
