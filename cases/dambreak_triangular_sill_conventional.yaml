@@ -15,14 +15,15 @@ domain:
   z_top: 0.25
 
 resolution:
-  dx: 0.014                # 400 columns, 8 rows in the reservoir
+  dx: 0.01                 # 560 columns, 11 rows in the reservoir, 2 in the pool: at 1.4 cm (one row)
+                           # the pool blew up at t = 0.54 s (README)
 
 transform:
   kind: bottom_fitted
   bottom:
     kind: piecewise_linear
     points: [[4.00, 0.0], [4.45, 0.065], [4.90, 0.0]]
-    smooth_width: 0.042    # 3 dx
+    smooth_width: 0.03     # 3 dx
 
 fluid:
   - x: [0.0, 2.39]
@@ -40,7 +41,7 @@ stabilisation:
 
 time:
   end: 40.0
-  dt_max: 7.0e-4           # 5e-4 s per cm of dx
+  dt_max: 5.0e-4           # 5e-4 s per cm of dx
 
 output:
   interval: 0.2
