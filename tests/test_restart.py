@@ -114,7 +114,7 @@ def test_cli_restart_of_a_missing_file_is_a_one_line_error(tmp_path):
 @pytest.mark.mpi(nprocs=(2, 3))
 def test_restart_on_the_same_and_on_another_rank_count(comm, tmp_path_factory):
     """Same rank count: stop at t = 0.1 s, restart, go on to 0.2 s; equals the run straight to
-    0.2 s to 1e-10 (slab edges, owners and order restored). A 1-rank file restarted on this
+    0.2 s bit for bit (slab edges, owners and order restored). A 1-rank file restarted on this
     rank count runs on, conserving the particles."""
     from mpi4py import MPI
     tmp = comm.bcast(str(tmp_path_factory.mktemp("rst")) if comm.rank == 0 else None)
@@ -124,8 +124,8 @@ def test_restart_on_the_same_and_on_another_rank_count(comm, tmp_path_factory):
     half.run(quiet=True)
     rest = load_case(dam_over_bump(f"{tmp}/h", end=0.2, name="h"), comm=comm)
     rest.restart(f"{tmp}/h/h.h5").run(quiet=True)
-    if comm.rank == 0:
-        assert_same(last(f"{tmp}/h/h.h5"), last(f"{tmp}/s/s.h5"))
+    if comm.rank == 0:       # bit for bit (the last steps before t = 0.1 s are those of a run going on)
+        assert_same(last(f"{tmp}/h/h.h5"), last(f"{tmp}/s/s.h5"), tol=0.0)
         serial = load_case(dam_over_bump(f"{tmp}/one", end=0.1, name="one"), comm=MPI.COMM_SELF)
         serial.run(quiet=True)
     comm.Barrier()
