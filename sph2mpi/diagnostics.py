@@ -50,8 +50,9 @@ def water_levels(P, transform, gauges_x, dx, radius, min_neighbors=5, estimator=
       (= ``sum_f V_hat_f`` times the kernel's marginal at ``x_f - x_G``; analysis space, the bed at
       ``z_hat = 0``), mapped to real space at x_G. What a resistive or capacitive wave probe
       integrates: a jet or spray above the water counts with its volume, not its height; air
-      entrained below the surface lowers the reading. Re-reading the Lobovsky frames: H1 0.042,
-      H2 0.141 / 0.056, H3 0.114 / 0.107, H4 0.155 / 0.153 H. Dry (nan) where the fill ratio
+      entrained below the surface lowers the reading. Re-reading the Lobovsky frames: H1 0.040,
+      H2 0.140 / 0.057, H3 0.115 / 0.108, H4 0.154 / 0.152 H (``--estimators`` of
+      bench/validate_dambreaks.py). Dry (nan) where the fill ratio
       nowhere reaches 1/2, as for ``"fill"``.
 
     nan where no particle qualifies (dry)."""
