@@ -35,9 +35,10 @@ output:
   gauge_interval: 0.005
   # the water volume over the gauge as a depth (what a resistive probe integrates): re-reading the
   # dx = 5 mm run's frames (20 Hz), RMSE H1 0.040, H2 0.140 / 0.057, H3 0.115 / 0.108, H4 0.154 /
-  # 0.152 H (written every 5 ms: 0.041, 0.142 / 0.060, 0.115 / 0.108, 0.153 / 0.152 H); the highest fill >= 1/2 ("fill") 0.042, 0.117 / 0.155, 0.129 / 0.123, 0.173 / 0.169 H
-  # at 20 Hz but 0.087 H at H1 sampled every 5 ms (it reads the jet overturning above the probe);
-  # "highest" 0.074 ... 0.175 H (sph2mpi.diagnostics.water_levels)
+  # 0.152 H (written every 5 ms: 0.041, 0.142 / 0.060, 0.115 / 0.108, 0.153 / 0.152 H); the
+  # highest fill >= 1/2 ("fill") 0.042, 0.117 / 0.155, 0.129 / 0.123, 0.173 / 0.169 H at 20 Hz
+  # but 0.087 H at H1 every 5 ms (it reads the jet overturning above the probe); "highest"
+  # 0.074 ... 0.175 H (sph2mpi.diagnostics.water_levels; ./run bench validate_dambreaks --estimators)
   gauge_estimator: volume
   fields: [position, velocity, pressure, kind, id, free_surface]
   gauges:
