@@ -112,6 +112,14 @@ def rmse(t_sim, y_sim, t_ref, y_ref):
     return float(np.sqrt(np.mean(d * d))), int(m.sum())
 
 
+def compared(name, level, bed=0.0):
+    """What a case's gauge series is compared as: Lobovsky level / H, CADAM depth above the bed
+    (nan, dry, read as 0)."""
+    if name == "dambreak_lobovsky":
+        return np.nan_to_num(level, nan=0.0) / LOBOVSKY_H
+    return np.maximum(np.nan_to_num(level - bed, nan=0.0), 0.0)
+
+
 # ---------------------------------------------------------------------------------------- runs
 
 def run_case(name, ranks, runs, quick, fresh):
@@ -160,7 +168,7 @@ def analyse(runs, summaries):
         data = lobovsky_data()
         fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
         for ax, (probe, series) in zip(axes.ravel(), data.items()):
-            t, lev = g["time"], np.nan_to_num(g[probe], nan=0.0) / LOBOVSKY_H
+            t, lev = g["time"], compared("dambreak_lobovsky", g[probe])
             for n, (tr, hr) in series.items():
                 e, npts = rmse(t, lev, tr, hr)
                 rows.append({"case": "dambreak_lobovsky", "gauge": probe, "reference": n,
@@ -205,7 +213,7 @@ def analyse(runs, summaries):
         fig, axes = plt.subplots(len(CADAM_GAUGES), 1, figsize=(9, 12), sharex=True)
         for ax, gname in zip(axes, CADAM_GAUGES):
             bed = bed_at("dambreak_cadam_bump", xs[gname])
-            t, depth = g["time"], np.maximum(np.nan_to_num(g[gname] - bed, nan=0.0), 0.0)
+            t, depth = g["time"], compared("dambreak_cadam_bump", g[gname], bed)
             for ref, (tr, hr) in data[gname].items():
                 e, npts = rmse(t, depth, tr, hr)
                 rows.append({"case": "dambreak_cadam_bump", "gauge": gname, "reference": ref,
@@ -292,12 +300,10 @@ def estimator_table(runs, path):
                                                      estimator=est, kernel=sim.kernel, h=sim.h)
                             for P in states])
             for k, g in enumerate(gauges):
-                if name == "dambreak_lobovsky":
-                    y, refs, unit = np.nan_to_num(lev[:, k], nan=0.0) / LOBOVSKY_H, \
-                        lobovsky_data()[g.name], "water level / H"
-                else:
-                    y = np.maximum(np.nan_to_num(lev[:, k] - bed_at(name, g.x), nan=0.0), 0.0)
-                    refs, unit = cadam_data()[g.name], "depth [m]"
+                lobovsky = name == "dambreak_lobovsky"
+                y = compared(name, lev[:, k], 0.0 if lobovsky else bed_at(name, g.x))
+                refs, unit = (lobovsky_data()[g.name], "water level / H") if lobovsky else \
+                    (cadam_data()[g.name], "depth [m]")
                 for ref, (tr, hr) in refs.items():
                     e, npts = rmse(t, y, tr, hr)
                     rows.append({"case": name, "estimator": est, "gauge": g.name, "reference": ref,
