@@ -732,14 +732,14 @@ class Case(_Node):
                 if not region.level + wave.height < d.z_top:
                     _fail(f"{rpath}.wave.height", f"crest above domain.z_top = {d.z_top:g}",
                           got=wave.height)
-            if self.transform.kind == "sigma":
-                _check_sigma(self.transform, xs, h, region.level, rpath)
             spans.append((x0, x1, i))
         spans.sort()
         for (a0, a1, i), (b0, b1, j) in zip(spans, spans[1:]):
             if b0 < a1:
                 _fail(f"fluid[{max(i, j)}].x", f"overlaps fluid[{min(i, j)}].x = [{a0:g}, {a1:g}]",
                       got=[b0, b1])
+        if self.transform.kind == "sigma":
+            _check_sigma(self.transform, d, self.resolution.dx, self.fluid)
         for i, gauge in enumerate(self.output.gauges):
             if not d.x_min < gauge.x < d.x_max:
                 _fail(f"output.gauges[{i}].x", "gauge outside the domain", got=gauge.x,
@@ -760,34 +760,37 @@ SIGMA_ALPHA_MAX = 4.0
 SIGMA_SLOPE_MAX = 1.0
 
 
-def _check_sigma(spec, xs, h, level, rpath):
-    """Refuse a sigma map (METHOD.md §8) that cannot hold the fluid of a region: water where the
-    depth cap acts (the capped map's kink puts a delta into c0, §8 item 4), alpha = H_hat / D or
-    the bed's s = alpha h' beyond the measured envelope."""
-    p = spec.params
-    wet = level > h
-    if not np.any(wet):
-        return
-    xw, D = xs[wet], p["eta0"] - h[wet]
-    k = int(np.argmin(D))
-    if D[k] < p["D_min"]:
-        _fail("transform.D_min", f"{rpath} holds water at x = {xw[k]:g} m, where the map's depth "
-              f"eta0 - h = {D[k]:.4g} m is below D_min and the map is capped (its kink is not "
-              f"represented); lower D_min below {D[k]:.4g} m or raise transform.eta0 "
-              f"(the map's reference level may lie above the water)", got=p["D_min"])
-    alpha = p["H_hat"] / D
+def _check_sigma(spec, domain, dx, regions):
+    """Refuse a sigma map (METHOD.md §8) beyond the measured envelope: alpha = H_hat / D_e above
+    SIGMA_ALPHA_MAX anywhere in the domain (water may reach any column: the shoreline blend's cap
+    H_hat / D_min over dry land included), or a bed slope s = alpha' z + beta' above SIGMA_SLOPE_MAX
+    at the bed or the level of a fluid region."""
+    t = spec.build()
+    bed = t.bottom
+    xs = np.linspace(domain.x_min, domain.x_max,
+                     int(min(400_001, max(201, 8 * (domain.x_max - domain.x_min) / dx + 1))))
+    alpha = t.alpha(xs)
     k = int(np.argmax(alpha))
     if alpha[k] > SIGMA_ALPHA_MAX:
-        _fail("transform.H_hat", f"alpha = H_hat / (eta0 - h) reaches {alpha[k]:.3g} at x = "
-              f"{xw[k]:g} m in {rpath}; the measured stable range ends at alpha = "
-              f"{SIGMA_ALPHA_MAX:g}: lower H_hat below {SIGMA_ALPHA_MAX * D[k]:.4g} m (fewer rows) "
-              f"or raise transform.eta0", got=p["H_hat"])
-    slope = alpha * np.abs(spec.build_bottom().dh(xw))
-    k = int(np.argmax(slope))
-    if slope[k] > SIGMA_SLOPE_MAX:
-        _fail("transform.bottom", f"the map's bed slope s = alpha h' reaches {slope[k]:.3g} at "
-              f"x = {xw[k]:g} m in {rpath}; the measured stable range ends at |s| = "
-              f"{SIGMA_SLOPE_MAX:g} (a gentler bed, or a smaller H_hat)")
+        D = t.depth(xs[k])
+        _fail("transform.H_hat", f"alpha = H_hat / D reaches {alpha[k]:.3g} at x = {xs[k]:g} m "
+              f"(the map's depth D = {D:.4g} m{', its cap D_min' if D <= t.D_min else ''}); the "
+              f"measured stable range ends at alpha = {SIGMA_ALPHA_MAX:g}: lower H_hat below "
+              f"{SIGMA_ALPHA_MAX * D:.4g} m (fewer rows), raise transform.D_min or transform.eta0",
+              got=spec.params["H_hat"])
+    for i, region in enumerate(regions):
+        x0, x1 = region.x
+        xw = xs[(xs >= x0) & (xs <= x1)]
+        h = bed.h(xw)
+        xw, h = xw[region.level > h], h[region.level > h]
+        if not xw.size:
+            continue
+        slope = np.maximum(np.abs(t.s(xw, h)), np.abs(t.s(xw, np.full(xw.shape, region.level))))
+        k = int(np.argmax(slope))
+        if slope[k] > SIGMA_SLOPE_MAX:
+            _fail("transform.bottom", f"the map's bed slope s = alpha' z + beta' reaches {slope[k]:.3g} "
+                  f"at x = {xw[k]:g} m in fluid[{i}]; the measured stable range ends at |s| = "
+                  f"{SIGMA_SLOPE_MAX:g} (a gentler bed, or a smaller H_hat)")
 
 
 # --------------------------------------------------------------------------------------------------

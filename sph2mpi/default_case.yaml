@@ -40,7 +40,9 @@ transform:                 # vertical coordinate transform and bed
   #   bottom_fitted              alpha = 1, beta = -h(x); uses `bottom`
   #   bottom_fitted_ellipsoidal  constant alpha, beta = -alpha h(x): `alpha` (or H_hat, H); uses `bottom`
   #   sigma                      bed -> z_hat = 0, still level -> z_hat = H_hat: `eta0` [m] (still level),
-  #                              `H_hat` [m] (> 0), `D_min` [m] (> 0, shoreline depth cap); uses `bottom`
+  #                              `H_hat` [m] (> 0), `D_min` [m] (> 0: the map's smallest depth; a C2
+  #                              blend from eta0 - h at 1.5 D_min to D_min at D_min/2 and over dry land,
+  #                              so alpha <= H_hat/D_min and a shore can be wetted); uses `bottom`
   kind: identity
   # Bed profile h(x) [m, real z] (METHOD.md §3.5, eq. 28). identity and ellipsoidal have a flat bed at
   # z = 0 and accept only this default. Kinds and their parameters:

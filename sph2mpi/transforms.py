@@ -490,13 +490,21 @@ class Sigma(Transform):
     so ``s = H_hat h' (z - eta0)/D^2`` and ``c0 = alpha''(z - eta0)``. These vary with the particle's real
     ``z`` (§8 item 1).
 
-    Shoreline cap (§8 item 4). Where ``eta0 - h(x) < D_min`` the map freezes ``D = D_min`` and
-    ``h' = h'' = 0``. Equivalently, it uses the clipped bed ``min(h, eta0 - D_min)``. There
-    ``alpha = H_hat/D_min`` (the cap on alpha) and ``beta = H_hat - eta0 H_hat/D_min`` are constant, i.e. an
-    ellipsoidal map in which the real bed no longer maps to ``z_hat = 0`` (``eta0`` still maps to ``H_hat``).
-    ``alpha`` and ``beta`` stay continuous at the cap, but their slopes jump (``alpha'`` from
-    ``H_hat h'/D_min^2`` to 0). That kink makes ``c0`` a Dirac delta at the cap point, which is not
-    represented. Keep ``D_min`` below the smallest depth of interest, or keep fluid away from it.
+    Shoreline blend (§8 item 4, our choice). The map uses the blended depth ``D_e = F(eta0 - h)``
+    instead of ``D``, with ``F`` a C2 smooth maximum of ``D`` and ``D_min`` over the band
+    ``|D - D_min| < w = D_min/2``: ``F = D`` for ``D >= 1.5 D_min`` (the exact sigma map above),
+    ``F = D_min`` for ``D <= D_min/2`` (over dry land and the last centimetres of a shore), and
+    ``F = D_min + w (2t^3 - t^4)``, ``t = (D - D_min + w)/(2w)``, between; ``F' = 3t^2 - 2t^3`` and
+    ``F'' = 3t(1 - t)/w`` are continuous, so ``alpha`` is C2 and ``c0`` stays bounded. The map is
+    bed-fitted everywhere: ``alpha = H_hat/D_e``, ``beta = -alpha h`` (the bed maps to ``z_hat = 0``
+    also where blended), with
+
+    ``D_e' = -F' h'``,  ``D_e'' = F'' h'^2 - F' h''``,
+    ``alpha' = -H_hat D_e'/D_e^2``,  ``alpha'' = H_hat (2 D_e'^2/D_e^3 - D_e''/D_e^2)``,
+    ``beta' = -(alpha' h + alpha h')``,  ``beta'' = -(alpha'' h + 2 alpha' h' + alpha h'')``,
+
+    which are the expressions above where ``F = D``. ``alpha`` is at most ``H_hat/D_min``; beyond
+    the still-water shoreline (``h > eta0``) the map is bottom-fitted ellipsoidal with that alpha.
 
     Parameters
     ----------
@@ -507,7 +515,7 @@ class Sigma(Transform):
     H_hat : float
         Analysis-space height of the still-water surface, > 0.
     D_min : float
-        Minimum depth [m], > 0, used by the shoreline cap (e.g. a few real vertical spacings).
+        Minimum depth [m] of the map, > 0 (the shoreline blend above; alpha <= H_hat/D_min).
 
     Raises
     ------
@@ -532,45 +540,59 @@ class Sigma(Transform):
         object.__setattr__(self, "D_min", _real("D_min", self.D_min, positive=True))
 
     def _depth(self, x):
-        """Capped depth and the bed slope/curvature seen by the map: ``(D, h', h'')`` (METHOD.md §8)."""
+        """Blended depth ``D_e``, its x-derivatives ``D_e', D_e''``, ``h, h'`` and where ``D_e = D``
+        (METHOD.md §8 item 4)."""
         x = _arr(x)
-        D = self.eta0 - self.bottom.h(x)
-        capped = D < self.D_min
-        D = np.where(capped, self.D_min, D)
-        hp = np.where(capped, 0.0, self.bottom.dh(x))
-        hpp = np.where(capped, 0.0, self.bottom.d2h(x))
-        return D, hp, hpp
+        b = self.bottom
+        h, hp, hpp = b.h(x), b.dh(x), b.d2h(x)
+        D = self.eta0 - h
+        w = 0.5 * self.D_min
+        t = np.clip((D - self.D_min + w) / (2.0 * w), 0.0, 1.0)
+        F = np.where(t >= 1.0, D, self.D_min + w * t ** 3 * (2.0 - t))
+        F1 = t * t * (3.0 - 2.0 * t)
+        F2 = 3.0 * t * (1.0 - t) / w
+        return F, -F1 * hp, F2 * hp * hp - F1 * hpp, h, hp, t >= 1.0
 
     def depth(self, x):
-        """Still-water depth ``D = max(eta0 - h(x), D_min)`` used by the map (METHOD.md §8)."""
+        """The map's depth ``D_e = F(eta0 - h(x)) >= D_min`` (METHOD.md §8 item 4; ``eta0 - h`` where
+        that is at least ``1.5 D_min``)."""
         return self._depth(x)[0]
 
     def alpha(self, x):
-        """``alpha = H_hat/D`` (METHOD.md §8), at most ``H_hat/D_min``."""
+        """``alpha = H_hat/D_e`` (METHOD.md §8), at most ``H_hat/D_min``."""
         return self.H_hat / self.depth(x)
 
     def dalpha(self, x):
-        """``alpha' = H_hat h'/D^2`` (METHOD.md §8); 0 where capped."""
-        D, hp, _ = self._depth(x)
-        return self.H_hat * hp / (D * D)
+        """``alpha' = -H_hat D_e'/D_e^2`` (= ``H_hat h'/D^2`` unblended, METHOD.md §8)."""
+        D, D1 = self._depth(x)[:2]
+        return -self.H_hat * D1 / (D * D)
 
     def d2alpha(self, x):
-        """``alpha'' = H_hat (h''/D^2 + 2 h'^2/D^3)`` (METHOD.md §8); 0 where capped."""
-        D, hp, hpp = self._depth(x)
-        return self.H_hat * (hpp + 2.0 * hp * hp / D) / (D * D)
+        """``alpha'' = H_hat (2 D_e'^2/D_e^3 - D_e''/D_e^2)`` (= ``H_hat (h''/D^2 + 2 h'^2/D^3)``
+        unblended, METHOD.md §8)."""
+        D, D1, D2 = self._depth(x)[:3]
+        return self.H_hat * (2.0 * D1 * D1 / D - D2) / (D * D)
 
+    # beta and its derivatives: -alpha h in general, the sigma map's H_hat - eta0 alpha form where
+    # unblended (the same numbers, the latter to round-off exactly as before the blend existed)
     def beta(self, x):
-        """``beta = -H_hat h/D = H_hat - eta0 H_hat/D`` (METHOD.md §8)."""
-        return self.H_hat - self.eta0 * self.alpha(x)
+        """``beta = -alpha h`` (= ``H_hat - eta0 alpha`` unblended, METHOD.md §8)."""
+        D, _, _, h, _, exact = self._depth(x)
+        a = self.H_hat / D
+        return np.where(exact, self.H_hat - self.eta0 * a, -a * h)
 
     def dbeta(self, x):
-        """``beta' = -H_hat eta0 h'/D^2`` (METHOD.md §8)."""
-        return -self.eta0 * self.dalpha(x)
+        """``beta' = -(alpha' h + alpha h')`` (= ``-eta0 alpha'`` unblended, METHOD.md §8)."""
+        D, D1, _, h, hp, exact = self._depth(x)
+        a, a1 = self.H_hat / D, -self.H_hat * D1 / (D * D)
+        return np.where(exact, -self.eta0 * a1, -(a1 * h + a * hp))
 
     def d2beta(self, x):
-        """``beta'' = -H_hat eta0 (h''/D^2 + 2 h'^2/D^3)`` (METHOD.md §8)."""
-        return -self.eta0 * self.d2alpha(x)
-
+        """``beta'' = -(alpha'' h + 2 alpha' h' + alpha h'')`` (= ``-eta0 alpha''`` unblended, §8)."""
+        D, D1, D2, h, hp, exact = self._depth(x)
+        a, a1 = self.H_hat / D, -self.H_hat * D1 / (D * D)
+        a2 = self.H_hat * (2.0 * D1 * D1 / D - D2) / (D * D)
+        return np.where(exact, -self.eta0 * a2, -(a2 * h + 2.0 * a1 * hp + a * self.bottom.d2h(x)))
 
 TRANSFORMS = {
     "identity": Identity,

@@ -327,32 +327,41 @@ def test_volume_real_constant_alpha():
 
 # --- sigma shoreline cap --------------------------------------------------------------------------
 
-def test_sigma_cap_freezes_alpha_and_keeps_it_continuous():
-    bottom = Cosine(R=0.24, Lx=0.5)  # depth 0.25 - 0.24 cos: 0.01 at x = 0, below D_min = 0.02
-    t = Sigma(bottom, eta0=0.25, H_hat=0.25, D_min=0.02)
-    k = 2 * math.pi / 0.5
-    xc = math.acos(0.23 / 0.24) / k  # where eta0 - h = D_min
-    x = np.linspace(0.0, 0.25, 2001)
-    a = t.alpha(x)
-    capped = x < xc
-    np.testing.assert_allclose(a[capped], 0.25 / 0.02, rtol=1e-15)
-    assert np.all(a <= 0.25 / 0.02 * (1 + 1e-15))
-    for f in (t.dalpha, t.d2alpha, t.dbeta, t.d2beta):
-        np.testing.assert_array_equal(f(x[capped]), 0.0)
-    np.testing.assert_allclose(t.depth(x), np.maximum(0.25 - bottom.h(x), 0.02), rtol=1e-15)
-    # continuous alpha and beta across the cap, with a jump in alpha' (the documented kink)
-    d = 1e-9
-    assert abs(t.alpha(xc + d) - t.alpha(xc - d)) < 1e-5
-    assert abs(t.beta(xc + d) - t.beta(xc - d)) < 1e-5
-    assert abs(t.dalpha(xc + d) - t.dalpha(xc - d)) > 100.0
-    # eta0 still maps to H_hat everywhere; the bed maps to 0 where uncapped
-    np.testing.assert_allclose(t.to_analysis(x, 0.25), 0.25, atol=1e-14)
-    np.testing.assert_allclose(t.to_analysis(x[~capped], bottom.h(x[~capped])), 0.0, atol=1e-13)
-    # derivatives still exact away from the cap point
-    xs = x[np.abs(x - xc) > 1e-3]
-    assert_close_scaled(fd(t.alpha, xs, 1e-5), t.dalpha(xs), 1e-6, rounding_floor(t.alpha, xs, 1e-5))
-    assert_close_scaled(fd(t.dalpha, xs, 1e-5), t.d2alpha(xs), 1e-6, rounding_floor(t.dalpha, xs, 1e-5))
-    assert_close_scaled(fd(t.dbeta, xs, 1e-5), t.d2beta(xs), 1e-6, rounding_floor(t.dbeta, xs, 1e-5))
+def test_sigma_shoreline_blend_is_c2_and_exact_off_the_shore():
+    """METHOD.md §8 item 4: D_e = F(eta0 - h) = exact sigma for D >= 1.5 D_min, D_min for D <= D_min/2
+    (dry land included), a C2 smooth maximum between; the bed maps to z_hat = 0 everywhere."""
+    bottom = Cosine(R=0.24, Lx=0.5)  # h = 0.24 cos(k x): depth eta0 - h from -0.02 (dry) to 0.46 m
+    eta0, H_hat, D_min = 0.22, 0.25, 0.02
+    t = Sigma(bottom, eta0=eta0, H_hat=H_hat, D_min=D_min)
+    x = np.linspace(0.0, 0.25, 5001)
+    h = bottom.h(x)
+    D = eta0 - h
+    assert D.min() < 0 and D.max() > 0.4            # the bed crosses eta0: a shore and dry land
+    Dm = t.depth(x)
+    # a smooth maximum: never below either argument, D_min reached over the dry part
+    assert np.all(Dm >= np.maximum(D, D_min) * (1 - 1e-15))
+    dry = D <= 0.5 * D_min
+    wet = D >= 1.5 * D_min
+    assert dry.sum() > 100 and wet.sum() > 100 and (~dry & ~wet).sum() > 20
+    np.testing.assert_array_equal(Dm[dry], D_min)
+    np.testing.assert_array_equal(t.alpha(x[dry]), H_hat / D_min)
+    np.testing.assert_array_equal(t.dalpha(x[dry]), 0.0)
+    np.testing.assert_array_equal(t.d2alpha(x[dry]), 0.0)
+    # off the shore the formulas are the sigma map's, to the bit
+    np.testing.assert_array_equal(t.alpha(x[wet]), H_hat / D[wet])
+    np.testing.assert_array_equal(t.beta(x[wet]), H_hat - eta0 * (H_hat / D[wet]))
+    np.testing.assert_array_equal(t.dalpha(x[wet]), H_hat * bottom.dh(x[wet]) / (D[wet] * D[wet]))
+    np.testing.assert_allclose(t.to_analysis(x[wet], eta0), H_hat, atol=1e-14)
+    # bed-fitted everywhere, blended and dry parts included
+    np.testing.assert_allclose(t.to_analysis(x, h), 0.0, atol=1e-14)
+    # C2: the analytic derivatives match finite differences across the blend band too
+    for f, df in ((t.alpha, t.dalpha), (t.dalpha, t.d2alpha), (t.beta, t.dbeta), (t.dbeta, t.d2beta)):
+        assert_close_scaled(fd(f, x, 1e-6), df(x), 1e-5, rounding_floor(f, x, 1e-6))
+    # and alpha'' has no jump at the band's edges (the old cap's kink made it a delta)
+    edges = [x[np.argmax(~dry)], x[np.argmax(wet)]]
+    for xe in edges:
+        jump = abs(t.d2alpha(xe + 1e-5) - t.d2alpha(xe - 1e-5))
+        assert jump < 1e-2 * np.max(np.abs(t.d2alpha(x)))
 
 
 # --- broadcasting ---------------------------------------------------------------------------------
