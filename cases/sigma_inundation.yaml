@@ -1,54 +1,51 @@
-# Inundation of a long gentle slope by a dam-break flood, on sigma-coordinate particles (METHOD.md §8),
-# run on 2 ranks: mpirun -n 2 python -m sph2mpi cases/sigma_inundation.yaml
-# A reservoir 0.5 m deep (0 <= x <= 4 m, closed at x = 0) is released at t = 0 onto a dry bed that is
-# flat to x = 5 m and then rises at 1:50 for 20 m to 0.4 m at the far wall (x = 25 m). The map's
-# reference level eta0 = 0.6 m lies above any water the flood can reach, so D = eta0 - h > 0
-# everywhere (no depth cap): alpha = H_hat / D grows from 1 over the flat bed to 3 at the top of
-# the slope, i.e. the real vertical spacing shrinks from 2.5 cm to 0.83 cm where the flood thins out
-# on the slope (20 rows in the reservoir, 3200 fluid particles). With H_hat = 0.3 (alpha 0.5 ... 1.5,
-# 5 cm rows in the reservoir) front particles were thrown up to 1 m above the bed by t = 1.5 s; at
-# H_hat = 0.6 a few (4-6 of 3200) still leave the front, with either free-surface pressure
-# (measured, one process). Gauges read the water surface along the way.
+# Long-wave inundation of a low coastal plain on sigma-coordinate particles (METHOD.md §8), on 2 ranks:
+#   mpirun -n 2 python -m sph2mpi cases/sigma_inundation.yaml
+# Still water at eta0 = 0.5 m: 0.5 m deep for 0 <= x <= 9 m, a 1:30 slope (12 m) up to a plain
+# under 0.1 m of standing water (21 <= x <= 29 m, closed by a wall). A solitary wave (H/d = 0.1,
+# first-order Boussinesq profile, crest at x0 = 5.5 m, c = 2.3 m/s) shoals on the slope, breaks as
+# it meets the plain (H/d there ~ 0.5) and floods it as a bore. The map keeps H_hat / dx = 10
+# rows in every column whatever the depth: real vertical spacing 5 cm offshore (alpha = 0.5),
+# 1 cm on the plain (alpha = 2.5); uniform particles at dx = 2.5 cm would need 20 rows offshore
+# and have 4 on the plain. The plain is wet, not dry land: a still shoreline (a wedge of water
+# thinning to nothing on a beach) is not stable in this solver on any map (three rows or fewer:
+# the PPE cannot tell interior from surface particles; 0.4-0.8 m/s within 0.3 s, README).
 name: sigma_inundation
 
 domain:
   x_min: 0.0
-  x_max: 25.0
-  z_top: 0.8
+  x_max: 29.0
+  z_top: 0.9
 
 resolution:
   dx: 0.025
 
 transform:
   kind: sigma
-  eta0: 0.6                # the map's reference level (above the water everywhere)
-  H_hat: 0.6              # 24 rows of dx under eta0
-  D_min: 0.1
+  eta0: 0.5
+  H_hat: 0.25              # 10 rows of dx
+  D_min: 0.05              # the map's depth blends into D_min below 0.075 m (not reached here)
   bottom:
     kind: piecewise_linear
-    points: [[5.0, 0.0], [25.0, 0.4]]
-    smooth_width: 0.1
+    points: [[9.0, 0.0], [21.0, 0.4]]
+    smooth_width: 0.2
 
 fluid:
-  - x: [0.0, 4.0]
+  - x: [0.0, 29.0]
     level: 0.5
+    wave: {kind: solitary, height: 0.05, x0: 5.5}
 
 scheme: proposed
 
-# min_neighbors 16 (default 8): a fluid particle with fewer neighbours is a splash particle (p = 0,
-# no SPH(2)). With 8 the run blew up at the broken front tip at t = 6.93 s (x = 18.9 m; also with
-# time.cfl 0.05); with 16 it gets to t = 8.09 s, where the same happens at x = 19.7 m (measured,
-# 2 ranks): a growing mode of the pressure projection at a clumped interior particle (README).
-free_surface: {pressure: half_cell, min_neighbors: 16}
+free_surface: {pressure: half_cell}
 
 stabilisation:
   gamma: 0.01
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true}
+  xsph: {enabled: true, target: advection}
 
 time:
-  end: 12.0
+  end: 14.0
   dt_max: 1.0e-3
 
 output:
@@ -56,11 +53,12 @@ output:
   gauge_interval: 0.02
   fields: [position, velocity, pressure, kind, id, free_surface]
   gauges:
-    - {name: G1, x: 2.0}
-    - {name: G2, x: 6.0}
-    - {name: G3, x: 10.0}
-    - {name: G4, x: 15.0}
-    - {name: G5, x: 20.0}
+    - {name: G1, x: 3.0}       # offshore, 0.5 m
+    - {name: G2, x: 12.0}      # on the slope, 0.4 m
+    - {name: G3, x: 18.0}      # 0.2 m
+    - {name: G4, x: 21.5}      # the plain's edge, 0.1 m
+    - {name: G5, x: 24.0}      # on the plain
+    - {name: G6, x: 28.0}      # 1 m before the wall
 
 quick:
   resolution: {dx: 0.05}

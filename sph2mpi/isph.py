@@ -28,14 +28,19 @@ class UnstableRun(RuntimeError):
     """The run went unstable; the message says where (particle, position) and when (step, time)."""
 
 
-def surface_pressure(c, x):
+def surface_pressure(c, x, vol_hat):
     """Dirichlet value of a free-surface particle under ``free_surface.pressure: half_cell``:
-    ``p_i = rho0 g dx_hat / (2 alpha(x_i))``, the hydrostatic pressure half a real cell below the
-    surface, where the column-fitted layout puts the top particle (METHOD.md §6.2, §6.3). With
-    ``p = 0`` (``zero``, the seed's condition) the pressure surface sits that depth below the water
-    surface; under an x-dependent alpha (sigma, METHOD.md §8) the depth varies along x, the pressure
-    surface tilts and drives a current (0.023 m/s after 1 s in cases/sigma_lake_at_rest.yaml)."""
-    return c.rho * c.gravity * c.dx / (2.0 * np.broadcast_to(c.transform.alpha(x), np.shape(x)))
+    ``p_i = rho0 g (V_i / dx) / 2`` with ``V_i = V_hat_i / alpha(x_i)`` the particle's real volume
+    (METHOD.md §3.4), i.e. the hydrostatic pressure half the particle's own real height ``V_i/dx``
+    below the surface, where the column-fitted layout puts the top particle (METHOD.md §6.2, §6.3).
+    On a full lattice ``V_hat = dx^2`` and this is ``rho0 g dx / (2 alpha(x_i))``; in the thin
+    columns of a shore (one or two rows, analysis height below ``2 dx``) it is the depth of their
+    top particle too, where ``dx / (2 alpha)`` is not. With ``p = 0`` (``zero``, the seed's
+    condition) the pressure surface sits that depth below the water surface; under an x-dependent
+    alpha (sigma, METHOD.md §8) the depth varies along x, the pressure surface tilts and drives a
+    current (0.023 m/s after 1 s in cases/sigma_lake_at_rest.yaml)."""
+    alpha = np.broadcast_to(c.transform.alpha(x), np.shape(x))
+    return c.rho * c.gravity * (vol_hat / alpha) / (2.0 * c.dx)
 
 
 @dataclass(frozen=True)
@@ -223,7 +228,7 @@ class ISPH:
                          / dt ** 2)[interior]
         rhs[wall_rows] = (c.rho * c.gravity * (shepard @ z - z[:n]))[wall_rows]
         if c.fs_pressure == "half_cell":
-            rhs[surface & ~splash] = surface_pressure(c, x[:n])[surface & ~splash]
+            rhs[surface & ~splash] = surface_pressure(c, x[:n], P.vol[:n])[surface & ~splash]
         indptr, cols, data = sort_rows(nl.indptr, halo.ppe_rows[nl.indices], data)
         P.p[:n] = self.solver.solve(indptr, cols, data, rhs, P.p[:n], n_global=halo.n_global,
                                     step=step_no, time=t)

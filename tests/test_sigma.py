@@ -14,6 +14,7 @@ from sph2mpi.case import CaseError, parse_case
 from sph2mpi.diagnostics import fluid_volume
 from sph2mpi.simulation import load_case
 from sph2mpi.waves import SolitaryWave
+from sph2mpi.transforms import make_transform
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 
@@ -180,3 +181,33 @@ def test_half_cell_pressure_is_the_zero_solution_plus_the_half_cell_for_constant
         out[mode] = sim.particles.p[sim.particles.kind == 0].copy()
     shift = 1000.0 * 9.81 * 0.025 / (2 * 2.5)
     np.testing.assert_allclose(out["half_cell"] - out["zero"], shift, rtol=1e-7)
+
+
+@pytest.mark.parametrize("transform", [
+    make_transform("bottom_fitted", bottom={"kind": "piecewise_linear", "points": [[0.1, 0.0], [0.9, 0.2]], "smooth_width": 0.05}),
+    make_transform("sigma", bottom={"kind": "piecewise_linear", "points": [[0.1, 0.0], [0.9, 0.2]], "smooth_width": 0.05},
+                   eta0=0.2, H_hat=0.1, D_min=0.04),
+])
+def test_half_cell_pressure_is_the_hydrostatic_pressure_of_every_column_top(transform):
+    """surface_pressure = rho g V / (2 dx), V = V_hat / alpha: the top particle's hydrostatic pressure
+    in full columns (rho g dx / (2 alpha)) and in the one- and two-row columns of a shore."""
+    from types import SimpleNamespace
+    from sph2mpi.isph import surface_pressure
+    from sph2mpi.scene import Region, build_scene
+    dx, level = 0.02, 0.2
+    P = build_scene(transform, 0.0, 1.0, 0.4, dx, 3, [Region(0.0, 1.0, level, (0.0, 0.0))])
+    f = P.kind == 0
+    x, z = P.x[f, 0], P.x[f, 1]
+    cols = np.rint(x / dx - 0.5).astype(int)
+    top = np.zeros(len(x), bool)
+    for c in np.unique(cols):                       # the highest particle of each column
+        idx = np.where(cols == c)[0]
+        top[idx[np.argmax(z[idx])]] = True
+    rows = np.bincount(cols)[cols[top]]
+    assert {1, 2}.issubset(set(rows)) and rows.max() >= 5   # thin shore columns and full ones
+    c = SimpleNamespace(rho=1000.0, gravity=9.81, dx=dx, transform=transform)
+    p = surface_pressure(c, x[top], P.vol[f][top])
+    np.testing.assert_allclose(p, 1000.0 * 9.81 * (level - z[top]), rtol=1e-12, atol=1e-9)
+    full = rows > 2
+    np.testing.assert_allclose(p[full], 1000.0 * 9.81 * dx / (2 * transform.alpha(x[top][full])),
+                               rtol=1e-12)
