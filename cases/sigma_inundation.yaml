@@ -32,7 +32,7 @@ transform:
 fluid:
   - x: [0.0, 29.0]
     level: 0.5
-    wave: {kind: solitary, height: 0.05, x0: 5.5}
+    wave: {kind: solitary, height: 0.05, x0: 5.5, rows: still}
 
 scheme: proposed
 

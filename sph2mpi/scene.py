@@ -34,13 +34,16 @@ from .particles import FLUID, WALL, Particles
 class Region:
     """Water from the bed up to the real level ``level`` for ``x0 <= x < x1``, initial velocity;
     ``wave`` (optional) adds its ``eta(x)`` to the level and its ``velocity(x, z)`` to the
-    particles' (e.g. a :class:`sph2mpi.waves.SolitaryWave` bound to the bed)."""
+    particles' (e.g. a :class:`sph2mpi.waves.SolitaryWave` bound to the bed). ``still_rows``:
+    a column under the wave keeps the still water's row count, stretched to the wave's surface,
+    instead of rows of ``dx`` up to it."""
 
     x0: float
     x1: float
     level: float
     velocity: tuple = (0.0, 0.0)
     wave: object = None
+    still_rows: bool = False
 
 
 def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions,
@@ -102,11 +105,20 @@ def column_weights(transform, x_min, x_max, dx, regions):
 
 
 def _region_columns(transform, xc, dx, region):
-    """Columns of a region with at least one particle: centres, analysis surface, counts."""
+    """Columns of a region with at least one particle: centres, analysis surface, counts.
+
+    A column holds ``rint(z_hat_s / dx)`` rows (``z_hat_s`` its analysis surface); with
+    ``region.still_rows`` a column under the wave holds the still water's count instead, where
+    its rows stay at least ``dx/2`` apart (the stretched middle rows of :func:`_fluid_particles`)."""
     cols = xc[(xc >= region.x0) & (xc < region.x1)]
     level = region.level + (0.0 if region.wave is None else region.wave.eta(cols))
     zs = transform.to_analysis(cols, np.broadcast_to(level, cols.shape))
     n = np.where(zs > 0.0, np.rint(zs / dx), 0).astype(np.int64)
+    if region.still_rows and region.wave is not None:
+        z0 = transform.to_analysis(cols, np.broadcast_to(region.level, cols.shape))
+        n0 = np.where(z0 > 0.0, np.rint(z0 / dx), 0).astype(np.int64)
+        fits = (n0 > 2) & (zs - 2.0 * dx >= 0.5 * dx * np.maximum(n0 - 2, 1))
+        n = np.where(fits & (zs > 0.0), n0, n)
     keep = n > 0
     return cols[keep], zs[keep], n[keep]
 

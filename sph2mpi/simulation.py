@@ -72,7 +72,8 @@ class Simulation:
         except ValueError as exc:
             raise CaseError(f"domain/resolution: {exc}") from None
         regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity),
-                          _wave(r, case.transform.build_bottom(), case.physics.gravity))
+                          _wave(r, case.transform.build_bottom(), case.physics.gravity),
+                          still_rows=r.wave.kind != "none" and r.wave.rows == "still")
                    for r in case.fluid]
         try:
             xc, weight = column_weights(self.transform, d.x_min, d.x_max, self.dx, regions)
