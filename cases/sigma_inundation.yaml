@@ -9,6 +9,9 @@
 # and have 4 on the plain. The plain is wet, not dry land: a still shoreline (a wedge of water
 # thinning to nothing on a beach) is not stable in this solver on any map (three rows or fewer:
 # the PPE cannot tell interior from surface particles; 0.4-0.8 m/s within 0.3 s, README).
+# The bore reaches x = 28.1 m by t = 12.5 s, where the case ends: later (run to 14 s, 2 ranks) the
+# flow at the plain's edge (x = 21.1-21.5 m) grows from 0.45 m/s at 12.5 s to 1.1 m/s at 12.75 s
+# and 6 m/s at 13.75 s, throwing particles 1 m up (open, README).
 name: sigma_inundation
 
 domain:
@@ -45,7 +48,7 @@ stabilisation:
   xsph: {enabled: true, target: advection}
 
 time:
-  end: 14.0
+  end: 12.5
   dt_max: 1.0e-3
 
 output:
