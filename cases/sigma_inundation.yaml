@@ -39,7 +39,7 @@ fluid:
 
 scheme: proposed
 
-free_surface: {pressure: half_cell}
+free_surface: {pressure: half_particle}   # the run below was made with it
 
 stabilisation:
   gamma: 0.01

@@ -540,7 +540,8 @@ class FreeSurface(_Node):
     splash: float = _f(0.4, _Real(ge=0))
     min_neighbors: int = _f(8, _Int(ge=0))
     scan: bool = _f(False, _Bool())
-    pressure: str = _f("zero", _Str(("zero", "half_cell"), what="free-surface pressure"))
+    pressure: str = _f("zero", _Str(("zero", "half_cell", "half_particle"),
+                                          what="free-surface pressure"))
 
     def _check(self, path):
         if not self.splash < self.threshold:

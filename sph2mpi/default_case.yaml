@@ -112,6 +112,10 @@ free_surface:
   #   half_cell  p = rho g dx / (2 alpha(x)), the hydrostatic pressure at the top particle's depth.
   #              Needed when alpha varies along x (sigma): with zero the pressure surface tilts with
   #              1/alpha and drives a current (cases/sigma_lake_at_rest.yaml: 0.023 m/s after 1 s).
+  #   half_particle  p = rho g V / (2 dx), V = V_hat / alpha(x) the particle's real volume: half its
+  #              own real height; the same on a full lattice, the top particle's depth also in the
+  #              one- and two-row columns of a shore; under constant particle mass a surface particle
+  #              keeps the value of the cell it started in (cases/sigma_inundation.yaml uses it)
   pressure: zero
 
 # Stabilisation: every item is OFF unless the case asks for it (model only what the scene requires).

@@ -28,19 +28,25 @@ class UnstableRun(RuntimeError):
     """The run went unstable; the message says where (particle, position) and when (step, time)."""
 
 
-def surface_pressure(c, x, vol_hat):
-    """Dirichlet value of a free-surface particle under ``free_surface.pressure: half_cell``:
-    ``p_i = rho0 g (V_i / dx) / 2`` with ``V_i = V_hat_i / alpha(x_i)`` the particle's real volume
-    (METHOD.md §3.4), i.e. the hydrostatic pressure half the particle's own real height ``V_i/dx``
-    below the surface, where the column-fitted layout puts the top particle (METHOD.md §6.2, §6.3).
-    On a full lattice ``V_hat = dx^2`` and this is ``rho0 g dx / (2 alpha(x_i))``; in the thin
-    columns of a shore (one or two rows, analysis height below ``2 dx``) it is the depth of their
-    top particle too, where ``dx / (2 alpha)`` is not. With ``p = 0`` (``zero``, the seed's
-    condition) the pressure surface sits that depth below the water surface; under an x-dependent
-    alpha (sigma, METHOD.md §8) the depth varies along x, the pressure surface tilts and drives a
-    current (0.023 m/s after 1 s in cases/sigma_lake_at_rest.yaml)."""
+def surface_pressure(c, x, vol_hat, mode="half_cell"):
+    """Dirichlet value of a free-surface particle (METHOD.md §6.2, §6.3), the hydrostatic pressure
+    at the depth below the surface where the column-fitted layout puts the top particle:
+
+    * ``half_cell``: ``p_i = rho0 g dx / (2 alpha(x_i))``, half a real lattice cell;
+    * ``half_particle``: ``p_i = rho0 g (V_i / dx) / 2`` with ``V_i = V_hat_i / alpha(x_i)`` the
+      particle's real volume (METHOD.md §3.4), half its own real height. On a full lattice
+      (``V_hat = dx^2``) the two agree; in the one- and two-row columns of a shore only this one is
+      the top particle's depth. With constant particle mass ``V_i`` is the particle's own, so a
+      surface particle that moved to where alpha differs keeps the value of its original cell.
+
+    With ``p = 0`` (``zero``, the seed's condition) the pressure surface sits that depth below the
+    water surface; under an x-dependent alpha (sigma, METHOD.md §8) the depth varies along x, the
+    pressure surface tilts and drives a current (0.023 m/s after 1 s in
+    cases/sigma_lake_at_rest.yaml)."""
     alpha = np.broadcast_to(c.transform.alpha(x), np.shape(x))
-    return c.rho * c.gravity * (vol_hat / alpha) / (2.0 * c.dx)
+    if mode == "half_particle":
+        return c.rho * c.gravity * (vol_hat / alpha) / (2.0 * c.dx)
+    return c.rho * c.gravity * c.dx / (2.0 * alpha)
 
 
 @dataclass(frozen=True)
@@ -227,8 +233,9 @@ class ISPH:
         rhs[interior] = (c.rho / dt * div + gamma * c.rho * (1.0 - number_density / self.n0)
                          / dt ** 2)[interior]
         rhs[wall_rows] = (c.rho * c.gravity * (shepard @ z - z[:n]))[wall_rows]
-        if c.fs_pressure == "half_cell":
-            rhs[surface & ~splash] = surface_pressure(c, x[:n], P.vol[:n])[surface & ~splash]
+        if c.fs_pressure in ("half_cell", "half_particle"):
+            rhs[surface & ~splash] = surface_pressure(c, x[:n], P.vol[:n],
+                                                      c.fs_pressure)[surface & ~splash]
         indptr, cols, data = sort_rows(nl.indptr, halo.ppe_rows[nl.indices], data)
         P.p[:n] = self.solver.solve(indptr, cols, data, rhs, P.p[:n], n_global=halo.n_global,
                                     step=step_no, time=t)

@@ -189,8 +189,9 @@ def test_half_cell_pressure_is_the_zero_solution_plus_the_half_cell_for_constant
                    eta0=0.2, H_hat=0.1, D_min=0.04),
 ])
 def test_half_cell_pressure_is_the_hydrostatic_pressure_of_every_column_top(transform):
-    """surface_pressure = rho g V / (2 dx), V = V_hat / alpha: the top particle's hydrostatic pressure
-    in full columns (rho g dx / (2 alpha)) and in the one- and two-row columns of a shore."""
+    """half_particle: rho g V / (2 dx), V = V_hat / alpha, the top particle's hydrostatic pressure in
+    full columns (= half_cell's rho g dx / (2 alpha)) and in the one- and two-row columns of a
+    shore (where half_cell's is not)."""
     from types import SimpleNamespace
     from sph2mpi.isph import surface_pressure
     from sph2mpi.scene import Region, build_scene
@@ -206,11 +207,13 @@ def test_half_cell_pressure_is_the_hydrostatic_pressure_of_every_column_top(tran
     rows = np.bincount(cols)[cols[top]]
     assert {1, 2}.issubset(set(rows)) and rows.max() >= 5   # thin shore columns and full ones
     c = SimpleNamespace(rho=1000.0, gravity=9.81, dx=dx, transform=transform)
-    p = surface_pressure(c, x[top], P.vol[f][top])
+    p = surface_pressure(c, x[top], P.vol[f][top], "half_particle")
     np.testing.assert_allclose(p, 1000.0 * 9.81 * (level - z[top]), rtol=1e-12, atol=1e-9)
     full = rows > 2
-    np.testing.assert_allclose(p[full], 1000.0 * 9.81 * dx / (2 * transform.alpha(x[top][full])),
-                               rtol=1e-12)
+    half_cell = surface_pressure(c, x[top], P.vol[f][top], "half_cell")
+    np.testing.assert_allclose(p[full], half_cell[full], rtol=1e-12)
+    thin = rows <= 2
+    assert np.all(np.abs(half_cell[thin] - p[thin]) > 1e-3 * p[thin])
 
 
 def test_wave_rows_still_keeps_the_row_count_and_the_wave_volume(tmp_path):
