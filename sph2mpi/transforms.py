@@ -562,36 +562,37 @@ class Sigma(Transform):
         """``alpha = H_hat/D_e`` (METHOD.md §8), at most ``H_hat/D_min``."""
         return self.H_hat / self.depth(x)
 
+    def _alphas(self, x):
+        """``alpha, alpha', alpha''`` from the blended depth, with ``h, h'`` and where ``D_e = D``."""
+        D, D1, D2, h, hp, exact = self._depth(x)
+        a1 = -self.H_hat * D1 / (D * D)
+        a2 = self.H_hat * (2.0 * D1 * D1 / D - D2) / (D * D)
+        return self.H_hat / D, a1, a2, h, hp, exact
+
     def dalpha(self, x):
         """``alpha' = -H_hat D_e'/D_e^2`` (= ``H_hat h'/D^2`` unblended, METHOD.md §8)."""
-        D, D1 = self._depth(x)[:2]
-        return -self.H_hat * D1 / (D * D)
+        return self._alphas(x)[1]
 
     def d2alpha(self, x):
         """``alpha'' = H_hat (2 D_e'^2/D_e^3 - D_e''/D_e^2)`` (= ``H_hat (h''/D^2 + 2 h'^2/D^3)``
         unblended, METHOD.md §8)."""
-        D, D1, D2 = self._depth(x)[:3]
-        return self.H_hat * (2.0 * D1 * D1 / D - D2) / (D * D)
+        return self._alphas(x)[2]
 
     # beta and its derivatives: -alpha h in general, the sigma map's H_hat - eta0 alpha form where
     # unblended (the same numbers, the latter to round-off exactly as before the blend existed)
     def beta(self, x):
         """``beta = -alpha h`` (= ``H_hat - eta0 alpha`` unblended, METHOD.md §8)."""
-        D, _, _, h, _, exact = self._depth(x)
-        a = self.H_hat / D
+        a, _, _, h, _, exact = self._alphas(x)
         return np.where(exact, self.H_hat - self.eta0 * a, -a * h)
 
     def dbeta(self, x):
         """``beta' = -(alpha' h + alpha h')`` (= ``-eta0 alpha'`` unblended, METHOD.md §8)."""
-        D, D1, _, h, hp, exact = self._depth(x)
-        a, a1 = self.H_hat / D, -self.H_hat * D1 / (D * D)
+        a, a1, _, h, hp, exact = self._alphas(x)
         return np.where(exact, -self.eta0 * a1, -(a1 * h + a * hp))
 
     def d2beta(self, x):
         """``beta'' = -(alpha'' h + 2 alpha' h' + alpha h'')`` (= ``-eta0 alpha''`` unblended, §8)."""
-        D, D1, D2, h, hp, exact = self._depth(x)
-        a, a1 = self.H_hat / D, -self.H_hat * D1 / (D * D)
-        a2 = self.H_hat * (2.0 * D1 * D1 / D - D2) / (D * D)
+        a, a1, a2, h, hp, exact = self._alphas(x)
         return np.where(exact, -self.eta0 * a2, -(a2 * h + 2.0 * a1 * hp + a * self.bottom.d2h(x)))
 
 TRANSFORMS = {
