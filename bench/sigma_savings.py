@@ -47,16 +47,17 @@ RESULTS = os.path.join(HERE, "results")
 H_WAVE = 0.04
 
 
-def base_case(end):
+def base_case(end, layout):
     from sph2mpi.case import parse_case
     case = parse_case(CASE).to_dict()
     case["time"]["end"] = end
     case["output"]["interval"] = max(end / 4, 0.05)       # frames only for restarts and a look
+    case["fluid"][0]["wave"]["rows"] = layout
     return case
 
 
-def uniform_case(dx, end):
-    case = base_case(end)
+def uniform_case(dx, end, layout="fill"):
+    case = base_case(end, layout)
     tr = case["transform"]
     case["transform"] = {"kind": "bottom_fitted", "bottom": tr["bottom"]}
     case["resolution"]["dx"] = dx
@@ -64,8 +65,8 @@ def uniform_case(dx, end):
     return case
 
 
-def sigma_case(dx, rows, end):
-    case = base_case(end)
+def sigma_case(dx, rows, end, layout="fill"):
+    case = base_case(end, layout)
     case["transform"]["H_hat"] = rows * dx
     case["resolution"]["dx"] = dx
     case["time"]["dt_max"] = 0.05 * dx
@@ -73,11 +74,14 @@ def sigma_case(dx, rows, end):
 
 
 def jobs(args):
-    out = [("reference", "uniform", args.ref_dx, None, uniform_case(args.ref_dx, args.end))]
-    out += [(f"uniform_dx{100 * dx:g}cm", "uniform", dx, None, uniform_case(dx, args.end))
-            for dx in args.uniform_dx]
-    out += [(f"sigma_N{n}_dx{100 * args.sigma_dx:g}cm", "sigma", args.sigma_dx, n,
-             sigma_case(args.sigma_dx, n, args.end)) for n in args.rows]
+    """``(tag, kind, dx, rows, layout, case)`` of every run; the reference is always ``fill``."""
+    out = [("reference", "uniform", args.ref_dx, None, "fill", uniform_case(args.ref_dx, args.end))]
+    for lay in args.layouts:
+        sfx = "" if lay == "fill" else f"_{lay}"
+        out += [(f"uniform_dx{100 * dx:g}cm{sfx}", "uniform", dx, None, lay,
+                 uniform_case(dx, args.end, lay)) for dx in args.uniform_dx]
+        out += [(f"sigma_N{n}_dx{100 * args.sigma_dx:g}cm{sfx}", "sigma", args.sigma_dx, n, lay,
+                 sigma_case(args.sigma_dx, n, args.end, lay)) for n in args.rows]
     return out
 
 
@@ -99,7 +103,13 @@ def gauge_error(g, ref, names):
 
 
 def savings(rows):
-    """Particles and wall time a uniform run would need for each sigma run's error."""
+    """Particles and wall time a uniform run of the same wave layout would need for each sigma
+    run's error."""
+    for lay in dict.fromkeys(r["layout"] for r in rows):
+        _savings([r for r in rows if r["layout"] == lay])
+
+
+def _savings(rows):
     uni = sorted((r for r in rows if r["kind"] == "uniform" and r["tag"] != "reference"),
                  key=lambda r: r["error_H"])
     if len(uni) < 2:
@@ -123,13 +133,16 @@ def plot(rows, path):
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for ax, key, label in ((axes[0], "particles", "particles"),
                            (axes[1], "wall_s", "wall time [s], mpirun -n 2")):
-        for kind, style in (("uniform", "s-"), ("sigma", "o-")):
-            rr = sorted((r for r in rows if r["kind"] == kind and r["tag"] != "reference"),
-                        key=lambda r: r[key])
+        for (kind, lay), style in (((k, lay), m + ls) for lay, ls in LAYOUT_LINES.items()
+                                   for k, m in (("uniform", "s"), ("sigma", "o"))):
+            rr = sorted((r for r in rows if r["kind"] == kind and r["layout"] == lay
+                         and r["tag"] != "reference"), key=lambda r: r[key])
             if not rr:
                 continue
             ax.loglog([r[key] for r in rr], [r["error_H"] for r in rr], style,
-                      label="uniform (alpha = 1)" if kind == "uniform" else "sigma, N rows")
+                      color="C0" if kind == "uniform" else "C3",
+                      label=("uniform (alpha = 1)" if kind == "uniform" else "sigma, N rows")
+                      + f", rows: {lay}")
             for r in rr:
                 ax.annotate(f"dx {100 * r['dx']:g} cm" if kind == "uniform" else f"N = {r['rows']}",
                             (r[key], r["error_H"]), fontsize=7, textcoords="offset points",
@@ -145,6 +158,10 @@ def plot(rows, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+#: line style of each wave layout in the plots
+LAYOUT_LINES = {"fill": "-", "still": ":", "displaced": "--"}
 
 
 def plot_gauges(rows, runs, names, path):
@@ -172,6 +189,8 @@ def main(argv=None):
     ap.add_argument("--uniform-dx", type=float, nargs="+", default=[0.02, 0.014, 0.01])
     ap.add_argument("--sigma-dx", type=float, default=0.01)
     ap.add_argument("--rows", type=int, nargs="+", default=[8, 12, 16, 24])
+    ap.add_argument("--layouts", nargs="+", default=["fill", "displaced"],
+                    choices=list(LAYOUT_LINES), help="wave row layouts (fluid[0].wave.rows)")
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--fresh", action="store_true", help="run every point again")
     ap.add_argument("--report", action="store_true", help="run nothing; tables from finished runs")
@@ -180,7 +199,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     rows = []
     todo = jobs(args)
-    for tag, kind, dx, n, case in todo:
+    for tag, kind, dx, n, lay, case in todo:
         out = os.path.join(args.runs, tag)
         if args.report and not os.path.exists(os.path.join(out, "summary.json")):
             continue
@@ -188,7 +207,8 @@ def main(argv=None):
         if s["exit"] != 0 or s.get("t_end", 0.0) < args.end - 1e-9:
             print(f"[sigma_savings] {tag}: not finished (exit {s['exit']}): {s['message']}")
             continue
-        rows.append({"tag": tag, "kind": kind, "dx": dx, "rows": n, "particles": s["particles"],
+        rows.append({"tag": tag, "kind": kind, "dx": dx, "rows": n, "layout": lay,
+                     "particles": s["particles"],
                      "steps": s["steps"], "wall_s": s.get("run_wall_s") or s["wall_s"], "ranks": s["ranks"],
                      "restarted": s["restarted"]})
     ref = next((r for r in rows if r["tag"] == "reference"), None)
@@ -211,7 +231,10 @@ def main(argv=None):
         w.writerows(rows)
     base = os.path.splitext(args.out)[0]
     plot(rows, base + ".png")
-    plot_gauges(rows, args.runs, names, base + "_gauges.png")
+    for lay in args.layouts:
+        sel = [r for r in rows if r["tag"] == "reference" or (r["layout"] == lay)]
+        plot_gauges(sel, args.runs, names,
+                    base + ("_gauges.png" if lay == "fill" else f"_gauges_{lay}.png"))
     for r in rows:
         extra = (f"  uniform needs {r['saving_particles']:.2f}x the particles, "
                  f"{r['saving_wall_s']:.2f}x the wall time" if "saving_particles" in r else "")

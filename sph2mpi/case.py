@@ -38,6 +38,7 @@ import yaml
 
 from .bottoms import BOTTOMS, Bottom, make_bottom
 from .kernels import KERNELS
+from .scene import ROW_LAYOUTS
 from .transforms import TRANSFORMS, Transform, make_transform
 
 __all__ = [
@@ -490,13 +491,15 @@ class Wave(_Node):
     ``fill`` rows of the analysis spacing up to the wave's surface (a column under the crest holds
     more rows than the still water's), ``still`` the still water's row count stretched to the
     wave's surface (a wave displaces rows, it does not add them: no row dislocation where the
-    count would change)."""
+    count would change), ``displaced`` the still water's particles moved by the wave's long-wave
+    displacement (every particle keeps its still-water volume; behind the passed wave they stand
+    on the still lattice again)."""
 
     kind: str = _f("none", _Str(("none", "solitary"), what="wave"))
     height: float | None = _f(None, _Real(gt=0, optional=True))
     x0: float | None = _f(None, _Real(optional=True))
     direction: int = _f(1, _Int(ge=-1, le=1))
-    rows: str = _f("fill", _Str(("fill", "still"), what="wave row layout"))
+    rows: str = _f("fill", _Str(ROW_LAYOUTS, what="wave row layout"))
 
     def _check(self, path):
         if self.kind == "none":

@@ -34,16 +34,25 @@ from .particles import FLUID, WALL, Particles
 class Region:
     """Water from the bed up to the real level ``level`` for ``x0 <= x < x1``, initial velocity;
     ``wave`` (optional) adds its ``eta(x)`` to the level and its ``velocity(x, z)`` to the
-    particles' (e.g. a :class:`sph2mpi.waves.SolitaryWave` bound to the bed). ``still_rows``:
-    a column under the wave keeps the still water's row count, stretched to the wave's surface,
-    instead of rows of ``dx`` up to it."""
+    particles' (e.g. a :class:`sph2mpi.waves.SolitaryWave` bound to the bed). ``rows``: how the
+    columns under the wave are laid (:func:`_region_columns`): ``"fill"`` rows of ``dx`` up to the
+    wave's surface, ``"still"`` the still water's row count stretched to it, ``"displaced"`` the
+    still water's particles moved by the wave's long-wave displacement (:func:`_displaced`)."""
 
     x0: float
     x1: float
     level: float
     velocity: tuple = (0.0, 0.0)
     wave: object = None
-    still_rows: bool = False
+    rows: str = "fill"
+
+    def __post_init__(self):
+        if self.rows not in ROW_LAYOUTS:
+            raise ValueError(f"wave row layout {self.rows!r}; known: {', '.join(ROW_LAYOUTS)}")
+
+
+#: the wave row layouts of :class:`Region`
+ROW_LAYOUTS = ("fill", "still", "displaced")
 
 
 def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions,
@@ -67,11 +76,14 @@ def build_scene(transform, x_min, x_max, z_top, dx, wall_layers, regions,
     xc = x_min + (np.arange(ncols) + 0.5) * dx
     fluid, base = [], 0
     for r in regions:
-        cols, zs, n = _region_columns(transform, xc, dx, r)
-        start = base + np.cumsum(n) - n
-        base += int(n.sum())
-        sel = (cols >= lo) & (cols < hi)
-        f = _fluid_particles(cols[sel], zs[sel], n[sel], start[sel], dx, r.velocity)
+        c = _region_columns(transform, xc, dx, r)
+        start = base + np.cumsum(c.n) - c.n
+        base += int(c.n.sum())
+        sel = (c.x >= lo) & (c.x < hi)
+        f = _fluid_particles(c.still_x[sel], c.zs[sel], c.n[sel], start[sel], dx, r.velocity,
+                             c.width)
+        if c.displace is not None:
+            f = c.displace(f, np.repeat(c.x[sel], c.n[sel]))
         if r.wave is not None:
             u, w = r.wave.velocity(f[0], transform.to_real(f[0], f[1]))
             f = f[:3] + (f[3] + np.column_stack((u, w)),) + f[4:]
@@ -99,31 +111,121 @@ def column_weights(transform, x_min, x_max, dx, regions):
     xc = x_min + (np.arange(ncols) + 0.5) * dx
     w = np.zeros(ncols)
     for r in regions:
-        cols, zs, n = _region_columns(transform, xc, dx, r)
-        w[np.rint((cols - x_min) / dx - 0.5).astype(np.int64)] += n
+        c = _region_columns(transform, xc, dx, r)
+        k = np.clip(np.rint((c.x - x_min) / dx - 0.5).astype(np.int64), 0, ncols - 1)
+        np.add.at(w, k, c.n)
     return xc, w
 
 
-def _region_columns(transform, xc, dx, region):
-    """Columns of a region with at least one particle: centres, analysis surface, counts.
+@dataclass(frozen=True)
+class _Columns:
+    """A region's columns with at least one particle, in increasing x: real centres ``x``; the
+    layout :func:`_fluid_particles` tiles, at ``still_x`` with analysis surface ``zs``, ``n`` rows
+    and width ``width``; ``displace`` (or None) maps that layout's particles to the wave's."""
 
-    A column holds ``rint(z_hat_s / dx)`` rows (``z_hat_s`` its analysis surface); with
-    ``region.still_rows`` a column under the wave holds the still water's count instead, where
-    its rows stay at least ``dx/2`` apart (the stretched middle rows of :func:`_fluid_particles`)."""
+    x: np.ndarray
+    still_x: np.ndarray
+    zs: np.ndarray
+    n: np.ndarray
+    width: float
+    displace: object = None
+
+
+def _region_columns(transform, xc, dx, region):
+    """Columns of a region with at least one particle (:class:`_Columns`).
+
+    A column holds ``rint(z_hat_s / dx)`` rows (``z_hat_s`` its analysis surface); with rows
+    ``"still"`` a column under the wave holds the still water's count instead, where its rows stay
+    at least ``dx/2`` apart (the stretched middle rows of :func:`_fluid_particles`); with
+    ``"displaced"`` see :func:`_displaced`."""
     cols = xc[(xc >= region.x0) & (xc < region.x1)]
+    if region.rows == "displaced" and region.wave is not None and cols.size:
+        return _displaced(transform, cols, dx, region)
     level = region.level + (0.0 if region.wave is None else region.wave.eta(cols))
     zs = transform.to_analysis(cols, np.broadcast_to(level, cols.shape))
     n = np.where(zs > 0.0, np.rint(zs / dx), 0).astype(np.int64)
-    if region.still_rows and region.wave is not None:
+    if region.rows == "still" and region.wave is not None:
         z0 = transform.to_analysis(cols, np.broadcast_to(region.level, cols.shape))
         n0 = np.where(z0 > 0.0, np.rint(z0 / dx), 0).astype(np.int64)
         fits = (n0 > 2) & (zs - 2.0 * dx >= 0.5 * dx * np.maximum(n0 - 2, 1))
         n = np.where(fits & (zs > 0.0), n0, n)
     keep = n > 0
-    return cols[keep], zs[keep], n[keep]
+    return _Columns(cols[keep], cols[keep], zs[keep], n[keep], dx)
 
 
-def _fluid_particles(cols, zs, n, gid_start, dx, velocity):
+def _still_columns(transform, cols, dx, level):
+    """Centres, analysis surfaces and row counts of the still water's columns at ``cols``."""
+    zs = transform.to_analysis(cols, np.full(cols.shape, float(level)))
+    return zs, np.where(zs > 0.0, np.rint(zs / dx), 0).astype(np.int64)
+
+
+def _displaced(transform, cols, dx, region, samples=40):
+    """The ``"displaced"`` wave layout: the still water's particles moved by the wave's long-wave
+    displacement (volume conservation of the columns, the particles' real volumes kept).
+
+    The still water of depth ``D(X) = level - h(X)`` is laid in columns of width ``dx_s`` (within
+    half a column of dx over the region, see below), anchored at the region's end the wave moves
+    towards (the water ahead of a wave has not moved). A still column at ``X`` goes to the ``x``
+    with the same real volume between it and the anchor,
+    ``int_X^b D dX' = int_x^b (D + eta) dx'`` (mirrored for a wave towards -x), and its particles
+    keep their fraction of the depth, ``z = h(x) + (z_still - h(X)) (D(x) + eta(x)) / D(X)``, so a
+    column's real area is conserved (width ``dx_s D(X) / (D + eta)``, heights stretched by
+    ``(D + eta) / D(X)``) and ``V_hat = alpha(x) V_real``. Behind the wave the water has moved
+    by ``Q / D`` (``Q = int eta dx``); the still columns that reach beyond the region's trailing
+    end have its depth there. ``dx_s`` makes a whole number of still columns hold the region's water
+    (``dx_s / dx - 1 = O(dx D / (L D + Q))``), so the columns next to both ends sit ``dx/2``
+    from them. Once the wave has passed, the particles stand again on the still lattice (shifted
+    by ``Q / D``): no rows are added (``fill``) or stretched (``still``) for the water to rearrange.
+    """
+    a, b = float(cols[0] - 0.5 * dx), float(cols[-1] + 0.5 * dx)
+    s = np.linspace(a, b, samples * cols.size + 1)
+    bed = transform.to_real(s, np.zeros_like(s))
+    depth = np.maximum(region.level - bed, 0.0)
+    wet = np.maximum(depth + region.wave.eta(s), 0.0)
+    if region.wave.direction < 0:             # anchor at a: mirror x -> a + b - x
+        s_m, depth, wet = a + b - s[::-1], depth[::-1], wet[::-1]
+    else:
+        s_m = s
+
+    def cum_from_anchor(f):                   # int_x^b f on the samples (decreasing in x)
+        c = np.concatenate(([0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(s_m))))
+        return c[-1] - c
+
+    s_wet, s_still = cum_from_anchor(wet), cum_from_anchor(depth)
+    total, d_end = float(s_wet[0]), float(depth[0])
+    if not d_end > 0.0:
+        raise ValueError(f"wave row layout 'displaced' needs water at the region's trailing end "
+                         f"(x = {a if region.wave.direction > 0 else b:g} m): its still depth there "
+                         f"is {d_end:g} m")
+    span = (b - a) + (total - float(s_still[0])) / d_end   # still length holding the water
+    n_cols = max(int(round(span / dx)), 1)
+    width = span / n_cols
+    X = b - (np.arange(n_cols) + 0.5) * width            # still centres, from the anchor
+    vol_still = np.where(X >= a, np.interp(X, s_m, s_still), s_still[0] + (a - X) * d_end)
+    x = np.interp(vol_still, s_wet[::-1], s_m[::-1])   # same volume between column and anchor
+    if region.wave.direction < 0:
+        X, x = a + b - X, a + b - x
+    order = np.argsort(x)
+    X, x = X[order], x[order]
+    X_eval = np.clip(X, a, b)                            # beyond the trailing end: its depth
+    zs, n = _still_columns(transform, X_eval, dx, region.level)
+    keep = n > 0
+    X, X_eval, x, zs, n = X[keep], X_eval[keep], x[keep], zs[keep], n[keep]
+
+    def displace(f, x_new):
+        xs, zh, vol = f[0], f[1], f[2]
+        h_s, h_x = transform.to_real(xs, np.zeros_like(xs)), transform.to_real(x_new, np.zeros_like(x_new))
+        z_still = transform.to_real(xs, zh)
+        stretch = (region.level + region.wave.eta(x_new) - h_x) / (region.level - h_s)
+        z = h_x + (z_still - h_s) * stretch
+        v_real = transform.volume_real(xs, vol)
+        vol_hat = v_real * transform.alpha(x_new)
+        return (x_new, transform.to_analysis(x_new, z), vol_hat) + tuple(f[3:])
+
+    return _Columns(x, X_eval, zs, n, width, displace)
+
+
+def _fluid_particles(cols, zs, n, gid_start, dx, velocity, width=None):
     total = int(n.sum())
     col = np.repeat(np.arange(len(cols)), n)
     k = np.arange(total) - np.repeat(np.cumsum(n) - n, n)         # index within the column
@@ -135,7 +237,7 @@ def _fluid_particles(cols, zs, n, gid_start, dx, velocity):
     zhat = np.where(three & (kk == nn - 1), zc - 0.5 * dx, zhat)
     cell = np.where(three & ((kk == 0) | (kk == nn - 1)), dx, mc)
     vel = np.broadcast_to(np.asarray(velocity, dtype=float), (total, 2)).copy()
-    return cols[col], zhat, dx * cell, vel, gid_start[col] + k
+    return cols[col], zhat, (dx if width is None else width) * cell, vel, gid_start[col] + k
 
 
 def _walls(transform, x_min, ncols, z_top, dx, layers, gid0, lo, hi):

@@ -73,7 +73,7 @@ class Simulation:
             raise CaseError(f"domain/resolution: {exc}") from None
         regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity),
                           _wave(r, case.transform.build_bottom(), case.physics.gravity),
-                          still_rows=r.wave.kind != "none" and r.wave.rows == "still")
+                          rows=r.wave.rows)
                    for r in case.fluid]
         try:
             xc, weight = column_weights(self.transform, d.x_min, d.x_max, self.dx, regions)

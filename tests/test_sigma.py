@@ -239,3 +239,50 @@ def test_wave_rows_still_keeps_the_row_count_and_the_wave_volume(tmp_path):
     for rows in ("fill", "still"):
         assert abs(vols[rows] - vols["still"]) < 1e-9 * vols["still"]
     assert abs(vols["still"] / exact - 1.0) < 1e-6
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_wave_rows_displaced_moves_the_still_lattice_and_keeps_its_volumes(tmp_path, direction):
+    """wave.rows: displaced: the still water's columns moved by the wave's displacement. The wave's
+    water is held to quadrature accuracy; every column keeps the still row count; ahead of the
+    wave and behind it (direction -1: the mirror image) the columns stand on a lattice of one
+    width dx_s within 1e-3 of dx, ends dx/2 from the walls (0.5 % of dx); under the wave the columns close up to
+    dx_s D/(D + eta) and each column's real area sum V is its width times D + eta (2e-3) -- no
+    particle's real volume differs from the still lattice's."""
+    data = parse_case(CASES / "sigma_solitary_wave.yaml").to_dict()
+    data["time"]["end"] = 0.0
+    data["resolution"]["dx"] = 0.01
+    data["transform"]["H_hat"] = 0.08
+    wave = data["fluid"][0]["wave"]
+    wave.update(rows="displaced", direction=direction, x0=1.6 if direction > 0 else 2.0)
+    data["output"]["directory"] = str(tmp_path)
+    sim = load_case(data)
+    P, T = sim.particles, sim.transform
+    f = P.kind == 0
+    x, z, v_real = P.x[f, 0], P.x[f, 1], T.volume_real(P.x[f, 0], P.vol[f])
+    cols, inv, counts = np.unique(np.round(x, 10), return_inverse=True, return_counts=True)
+    assert set(counts) == {8}
+    bed = T.bottom
+    wave_ = SolitaryWave(0.04, 0.2, wave["x0"], bed, direction=direction)
+    s = np.linspace(0.0, 7.0, 700001)
+    exact = float(np.trapz(0.2 + wave_.eta(s) - bed.h(s), s))
+    assert abs(fluid_volume(P, T) / exact - 1.0) < 1e-9
+    assert abs(cols[0] - 0.005) < 5e-5 and abs(cols[-1] - 6.995) < 5e-5   # the tail: eta/D 2e-3
+    gaps = np.diff(cols)
+    still = wave_.eta(0.5 * (cols[1:] + cols[:-1])) < 1e-6          # ahead of and behind the wave
+    width = float(np.median(gaps[still]))
+    assert abs(width / 0.01 - 1.0) < 1e-3
+    np.testing.assert_allclose(gaps[still], width, rtol=1e-4)
+    mid = 0.5 * (cols[1:] + cols[:-1])
+    depth = 0.2 + wave_.eta(mid) - bed.h(mid)
+    flat = mid < 2.6                       # the wave on the flat bed, its still columns too
+    np.testing.assert_allclose(gaps[flat], width * 0.2 / depth[flat], rtol=2e-3)
+    area = np.bincount(inv, weights=v_real)
+    inner = np.arange(1, cols.size - 1)
+    width_col = 0.5 * (cols[inner + 1] - cols[inner - 1])
+    d_col = 0.2 + wave_.eta(cols[inner]) - bed.h(cols[inner])
+    np.testing.assert_allclose(area[inner], width_col * d_col, rtol=2e-3)
+    # the particles' real volumes are the still lattice's: on sigma with H_hat = 8 dx every still
+    # cell is dx high in analysis space, so V = dx_s D / 8 over the flat bed, under the wave too
+    deep = cols[inv] < 2.6
+    np.testing.assert_allclose(v_real[deep], width * 0.2 / 8, rtol=1e-6)   # width from the gaps
