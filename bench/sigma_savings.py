@@ -10,9 +10,16 @@ slope onto a 0.1 m shelf), to ``--end`` (4 s: the crest reaches the shelf's end)
 
 * reference: uniform particles at ``--ref-dx`` (default 5 mm);
 * uniform runs at ``--uniform-dx`` (2, 1.4, 1 cm);
-* sigma runs with ``N`` rows in every column (``--rows`` 8, 12, 16, 24; ``H_hat = N dx``) at the
-  horizontal spacing ``--sigma-dx`` (1 cm): real vertical spacing ``D / N``, coarser than dx in the
-  0.2 m deep part for N < 20 and finer than the uniform runs' on the shelf.
+* sigma runs with ``N`` rows in every column (``--rows`` 8, 12, 16, 24; ``H_hat = N dx``) at each
+  horizontal spacing ``--sigma-dx`` (1 and 2 cm): real vertical spacing ``D / N``; at 1 cm coarser
+  than dx in the 0.2 m deep part for N < 20 and finer than the uniform runs' on the shelf, at 2 cm
+  flat particles (alpha = N dx / D > 1) except N = 8 in the deep part. A combination the map
+  cannot hold (alpha above 4 on the 0.1 m shelf: N = 24 at 2 cm) is reported and not run.
+
+Wave layouts (``--layouts``, ``fluid[0].wave.rows``): ``fill`` (the layout of the first runs: rows
+of dx up to the wave's surface) and ``displaced`` (the still water's particles moved by the wave's
+displacement); the uniform and sigma runs are made with each, the reference with ``fill`` only
+(tags of the other layouts end in ``_<layout>``). Savings compare runs of the same layout.
 
 "Uniform particles" are the bottom-fitted map with alpha = 1: spacing dx in both directions, rows
 following the bed (sph2mpi's identity map has no bed but z = 0); their number of rows is D / dx.
@@ -75,13 +82,21 @@ def sigma_case(dx, rows, end, layout="fill"):
 
 def jobs(args):
     """``(tag, kind, dx, rows, layout, case)`` of every run; the reference is always ``fill``."""
+    from sph2mpi.case import CaseError, parse_case
     out = [("reference", "uniform", args.ref_dx, None, "fill", uniform_case(args.ref_dx, args.end))]
     for lay in args.layouts:
         sfx = "" if lay == "fill" else f"_{lay}"
         out += [(f"uniform_dx{100 * dx:g}cm{sfx}", "uniform", dx, None, lay,
                  uniform_case(dx, args.end, lay)) for dx in args.uniform_dx]
-        out += [(f"sigma_N{n}_dx{100 * args.sigma_dx:g}cm{sfx}", "sigma", args.sigma_dx, n, lay,
-                 sigma_case(args.sigma_dx, n, args.end, lay)) for n in args.rows]
+        for dx in args.sigma_dx:
+            for n in args.rows:
+                tag, case = f"sigma_N{n}_dx{100 * dx:g}cm{sfx}", sigma_case(dx, n, args.end, lay)
+                try:
+                    parse_case(case)
+                except CaseError as exc:          # e.g. alpha above the cap on the shelf
+                    print(f"[sigma_savings] {tag}: not run: {exc}")
+                    continue
+                out.append((tag, "sigma", dx, n, lay, case))
     return out
 
 
@@ -144,7 +159,8 @@ def plot(rows, path):
                       label=("uniform (alpha = 1)" if kind == "uniform" else "sigma, N rows")
                       + f", rows: {lay}")
             for r in rr:
-                ax.annotate(f"dx {100 * r['dx']:g} cm" if kind == "uniform" else f"N = {r['rows']}",
+                ax.annotate(f"dx {100 * r['dx']:g} cm" if kind == "uniform" else
+                            f"N = {r['rows']}" + ("" if r["dx"] == 0.01 else f", dx {100 * r['dx']:g}"),
                             (r[key], r["error_H"]), fontsize=7, textcoords="offset points",
                             xytext=(4, 4))
         ax.set_xlabel(label)
@@ -187,7 +203,7 @@ def main(argv=None):
     ap.add_argument("--end", type=float, default=4.0)
     ap.add_argument("--ref-dx", type=float, default=0.005)
     ap.add_argument("--uniform-dx", type=float, nargs="+", default=[0.02, 0.014, 0.01])
-    ap.add_argument("--sigma-dx", type=float, default=0.01)
+    ap.add_argument("--sigma-dx", type=float, nargs="+", default=[0.01, 0.02])
     ap.add_argument("--rows", type=int, nargs="+", default=[8, 12, 16, 24])
     ap.add_argument("--layouts", nargs="+", default=["fill", "displaced"],
                     choices=list(LAYOUT_LINES), help="wave row layouts (fluid[0].wave.rows)")

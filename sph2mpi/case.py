@@ -488,18 +488,19 @@ class Wave(_Node):
     """An initial wave over a fluid region (:mod:`sph2mpi.waves`): ``kind: none`` or
     ``solitary`` with crest ``height`` [m] above the level at ``x0`` [m], moving to ``direction``
     +1 (towards +x) or -1. ``rows``: how the columns under the wave are laid (:mod:`sph2mpi.scene`):
-    ``fill`` rows of the analysis spacing up to the wave's surface (a column under the crest holds
-    more rows than the still water's), ``still`` the still water's row count stretched to the
-    wave's surface (a wave displaces rows, it does not add them: no row dislocation where the
-    count would change), ``displaced`` the still water's particles moved by the wave's long-wave
+    ``displaced`` (the default) the still water's particles moved by the wave's long-wave
     displacement (every particle keeps its still-water volume; behind the passed wave they stand
-    on the still lattice again)."""
+    on the still lattice again), ``fill`` rows of the analysis spacing up to the wave's surface (a
+    column under the crest holds more rows than the still water's), ``still`` the still water's row
+    count stretched to the wave's surface. Measured (README, "What sigma saves"): ``displaced``
+    lowers the solitary wave's gauge error against ``fill`` on uniform and sigma particles.
+    """
 
     kind: str = _f("none", _Str(("none", "solitary"), what="wave"))
     height: float | None = _f(None, _Real(gt=0, optional=True))
     x0: float | None = _f(None, _Real(optional=True))
     direction: int = _f(1, _Int(ge=-1, le=1))
-    rows: str = _f("fill", _Str(ROW_LAYOUTS, what="wave row layout"))
+    rows: str = _f("displaced", _Str(ROW_LAYOUTS, what="wave row layout"))
 
     def _check(self, path):
         if self.kind == "none":

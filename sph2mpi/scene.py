@@ -35,16 +35,17 @@ class Region:
     """Water from the bed up to the real level ``level`` for ``x0 <= x < x1``, initial velocity;
     ``wave`` (optional) adds its ``eta(x)`` to the level and its ``velocity(x, z)`` to the
     particles' (e.g. a :class:`sph2mpi.waves.SolitaryWave` bound to the bed). ``rows``: how the
-    columns under the wave are laid (:func:`_region_columns`): ``"fill"`` rows of ``dx`` up to the
-    wave's surface, ``"still"`` the still water's row count stretched to it, ``"displaced"`` the
-    still water's particles moved by the wave's long-wave displacement (:func:`_displaced`)."""
+    columns under the wave are laid (:func:`_region_columns`): ``"displaced"`` (the default) the
+    still water's particles moved by the wave's long-wave displacement (:func:`_displaced`),
+    ``"fill"`` rows of ``dx`` up to the wave's surface, ``"still"`` the still water's row count
+    stretched to it."""
 
     x0: float
     x1: float
     level: float
     velocity: tuple = (0.0, 0.0)
     wave: object = None
-    rows: str = "fill"
+    rows: str = "displaced"
 
     def __post_init__(self):
         if self.rows not in ROW_LAYOUTS:

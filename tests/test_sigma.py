@@ -124,9 +124,13 @@ def test_solitary_wave_scene_carries_the_wave(tmp_path):
     crest = np.abs(P.x[f, 0] - 1.6) < 0.05
     assert u[crest].min() == pytest.approx(np.sqrt(9.81 * 0.24) * 0.04 / 0.24, rel=0.01)
     assert np.all(np.abs(u[np.abs(P.x[f, 0] - 1.6) > 2.5]) < 1e-3)
-    cols = np.rint(P.x[f, 0] / sim.dx - 0.5).astype(int)
-    rows = np.bincount(cols)
-    assert rows[cols[crest]].min() > rows[-1]       # more rows under the crest than at rest
+    # the default layout (displaced): the still row count everywhere, the columns closer under
+    # the crest (D / (D + H) = 0.2 / 0.24 of the spacing at rest)
+    cols, counts = np.unique(np.round(P.x[f, 0], 10), return_counts=True)
+    assert set(counts) == {counts[-1]}
+    gaps = np.diff(cols)
+    near = np.abs(0.5 * (cols[1:] + cols[:-1]) - 1.6) < 0.03
+    assert gaps[near] == pytest.approx(gaps[-1] * 0.2 / 0.24, rel=0.01)
 
 
 @pytest.mark.parametrize("change, key, words", [
