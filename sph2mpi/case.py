@@ -742,6 +742,11 @@ class Case(_Node):
                 if not region.level + wave.height < d.z_top:
                     _fail(f"{rpath}.wave.height", f"crest above domain.z_top = {d.z_top:g}",
                           got=wave.height)
+                trail = x0 if wave.direction > 0 else x1   # the end the wave runs away from
+                if wave.rows == "displaced" and not region.level > float(bed.h(np.array([trail]))[0]):
+                    _fail(f"{rpath}.wave.rows", f"'displaced' moves the water behind the wave "
+                          f"towards it, so the region's trailing end (x = {trail:g} m) must be "
+                          f"under water; use 'fill' or 'still' here", got=wave.rows)
             spans.append((x0, x1, i))
         spans.sort()
         for (a0, a1, i), (b0, b1, j) in zip(spans, spans[1:]):

@@ -182,7 +182,7 @@ def _displaced(transform, cols, dx, region, samples=40):
     s = np.linspace(a, b, samples * cols.size + 1)
     bed = transform.to_real(s, np.zeros_like(s))
     depth = np.maximum(region.level - bed, 0.0)
-    wet = np.maximum(depth + region.wave.eta(s), 0.0)
+    wet = np.maximum(region.level + region.wave.eta(s) - bed, 0.0)    # no water over dry land
     if region.wave.direction < 0:             # anchor at a: mirror x -> a + b - x
         s_m, depth, wet = a + b - s[::-1], depth[::-1], wet[::-1]
     else:

@@ -144,6 +144,11 @@ def test_solitary_wave_scene_carries_the_wave(tmp_path):
     (lambda d: d["fluid"][0].update(wave={"kind": "solitary", "height": 0.2, "x0": 0.5}),
      "fluid[0].wave.height", ["z_top"]),
     (lambda d: d.update(particle_mass="lagrangian"), "particle_mass", ["constant", "analysis_volume"]),
+    (lambda d: (d["transform"].update(D_min=0.0625),                  # a dry right end, and a wave
+                d["transform"]["bottom"].update(points=[[1.0, 0.0], [9.0, 0.55]]),   # towards -x
+                d["fluid"][0].update(wave={"kind": "solitary", "height": 0.02, "x0": 3.0,
+                                           "direction": -1})),
+     "fluid[0].wave.rows", ["trailing end (x = 10 m)", "'fill' or 'still'"]),
 ])
 def test_a_sigma_case_the_map_cannot_hold_is_refused(change, key, words):
     data = copy.deepcopy(raw("sigma_lake_at_rest"))
