@@ -148,19 +148,20 @@ def plot(rows, path):
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for ax, key, label in ((axes[0], "particles", "particles"),
                            (axes[1], "wall_s", "wall time [s], mpirun -n 2")):
-        for (kind, lay), style in (((k, lay), m + ls) for lay, ls in LAYOUT_LINES.items()
-                                   for k, m in (("uniform", "s"), ("sigma", "o"))):
-            rr = sorted((r for r in rows if r["kind"] == kind and r["layout"] == lay
-                         and r["tag"] != "reference"), key=lambda r: r[key])
-            if not rr:
-                continue
-            ax.loglog([r[key] for r in rr], [r["error_H"] for r in rr], style,
-                      color="C0" if kind == "uniform" else "C3",
-                      label=("uniform (alpha = 1)" if kind == "uniform" else "sigma, N rows")
-                      + f", rows: {lay}")
+        groups = dict.fromkeys((r["kind"], r["layout"], r["dx"] if r["kind"] == "sigma" else None)
+                               for r in rows if r["tag"] != "reference")
+        for kind, lay, gdx in groups:
+            rr = sorted((r for r in rows if r["kind"] == kind and r["layout"] == lay and r["tag"]
+                         != "reference" and (kind == "uniform" or r["dx"] == gdx)),
+                        key=lambda r: r[key])
+            ax.loglog([r[key] for r in rr], [r["error_H"] for r in rr],
+                      ("s" if kind == "uniform" else "o") + LAYOUT_LINES[lay],
+                      color="C0" if kind == "uniform" else ("C3" if gdx == 0.01 else "C1"),
+                      label=("uniform (alpha = 1)" if kind == "uniform" else
+                             f"sigma, N rows, dx {100 * gdx:g} cm") + f", rows: {lay}")
             for r in rr:
                 ax.annotate(f"dx {100 * r['dx']:g} cm" if kind == "uniform" else
-                            f"N = {r['rows']}" + ("" if r["dx"] == 0.01 else f", dx {100 * r['dx']:g}"),
+                            f"N = {r['rows']}",
                             (r[key], r["error_H"]), fontsize=7, textcoords="offset points",
                             xytext=(4, 4))
         ax.set_xlabel(label)
