@@ -142,21 +142,20 @@ def _region_columns(transform, xc, dx, region):
     cols = xc[(xc >= region.x0) & (xc < region.x1)]
     if region.rows == "displaced" and region.wave is not None and cols.size:
         return _displaced(transform, cols, dx, region)
-    level = region.level + (0.0 if region.wave is None else region.wave.eta(cols))
-    zs = transform.to_analysis(cols, np.broadcast_to(level, cols.shape))
-    n = np.where(zs > 0.0, np.rint(zs / dx), 0).astype(np.int64)
+    zs, n = _rows_to(transform, cols, dx, region.level + (0.0 if region.wave is None
+                                                         else region.wave.eta(cols)))
     if region.rows == "still" and region.wave is not None:
-        z0 = transform.to_analysis(cols, np.broadcast_to(region.level, cols.shape))
-        n0 = np.where(z0 > 0.0, np.rint(z0 / dx), 0).astype(np.int64)
+        _, n0 = _rows_to(transform, cols, dx, region.level)
         fits = (n0 > 2) & (zs - 2.0 * dx >= 0.5 * dx * np.maximum(n0 - 2, 1))
         n = np.where(fits & (zs > 0.0), n0, n)
     keep = n > 0
     return _Columns(cols[keep], cols[keep], zs[keep], n[keep], dx)
 
 
-def _still_columns(transform, cols, dx, level):
-    """Centres, analysis surfaces and row counts of the still water's columns at ``cols``."""
-    zs = transform.to_analysis(cols, np.full(cols.shape, float(level)))
+def _rows_to(transform, cols, dx, level):
+    """Analysis surfaces and row counts ``rint(z_hat_s / dx)`` (0 where dry) of columns at
+    ``cols`` filled to the real ``level`` (a number or one per column)."""
+    zs = transform.to_analysis(cols, np.broadcast_to(np.asarray(level, dtype=float), cols.shape))
     return zs, np.where(zs > 0.0, np.rint(zs / dx), 0).astype(np.int64)
 
 
@@ -209,7 +208,7 @@ def _displaced(transform, cols, dx, region, samples=40):
     order = np.argsort(x)
     X, x = X[order], x[order]
     X_eval = np.clip(X, a, b)                            # beyond the trailing end: its depth
-    zs, n = _still_columns(transform, X_eval, dx, region.level)
+    zs, n = _rows_to(transform, X_eval, dx, region.level)
     keep = n > 0
     X, X_eval, x, zs, n = X[keep], X_eval[keep], x[keep], zs[keep], n[keep]
 
