@@ -31,7 +31,8 @@ Runs the ISPH case CASE.yaml. PETSc options (single dash) configure the pressure
   --steps N      stop after N steps
   --quick        run the case's coarse, short 'quick:' variant
   --set KEY=VALUE   change one case key (dotted path, YAML value), e.g. --set resolution.dx=0.02
-                 --set time.end=5 --set name=coarse; repeatable, applied after --quick
+                 --set time.end=5 --set name=coarse --set fluid[0].level=0.3 (a list item by
+                 its index); repeatable, applied after --quick
   --restart RUN.h5  continue from the last complete frame of RUN.h5 (a run of this case)
 """
 

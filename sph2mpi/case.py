@@ -886,10 +886,24 @@ DEFAULT_CASE_TEXT: str = resources.files(__package__).joinpath("default_case.yam
 _DEFAULT = _load(DEFAULT_CASE_TEXT, "default_case.yaml")
 
 
+class _Item(int):
+    """A list index in ``--set`` overrides (``fluid[0].level=...``): merged into that list item."""
+
+
 def _merge(default: Any, user: Any, path: str = "") -> Any:
-    """User over default: see the module docstring for the rules."""
+    """User over default: see the module docstring for the rules; a mapping of :class:`_Item`
+    keys (from :func:`dotted_overrides`) is merged into those items of the default's list."""
     if path == "solver":
         return {**_flatten_options(default, path), **_flatten_options(user, path)}
+    if isinstance(user, Mapping) and user and all(isinstance(k, _Item) for k in user):
+        items = list(default) if isinstance(default, (list, tuple)) else []
+        for k, value in user.items():
+            if not 0 <= k < len(items):
+                _fail(f"{path}[{k}]", f"no such item: {path} has {len(items)} "
+                      f"(indices 0 to {len(items) - 1})" if items else f"no such item: {path} "
+                      f"is not a list here")
+            items[k] = _merge(items[k], value, f"{path}[{k}]")
+        return items
     if not (isinstance(default, Mapping) and isinstance(user, Mapping)):
         return copy.deepcopy(user)
     if "kind" in user and user["kind"] != default.get("kind"):
@@ -902,13 +916,21 @@ def _merge(default: Any, user: Any, path: str = "") -> Any:
 
 def dotted_overrides(pairs) -> dict:
     """``["resolution.dx=0.02", "time.end=5"]`` -> ``{"resolution": {"dx": 0.02}, "time": {"end": 5}}``
-    (each value read as YAML); raises :class:`CaseError` naming a malformed pair."""
+    (each value read as YAML); a list item is addressed by its index, ``fluid[0].wave.rows=still``
+    (merged into that item of the case's list). Raises :class:`CaseError` naming a malformed pair."""
     out: dict = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
-        parts = key.strip().split(".")
-        if not sep or not all(parts):
-            _fail("--set", "expects KEY=VALUE with a dotted key, e.g. resolution.dx=0.02", got=pair)
+        parts = []
+        for part in key.strip().split("."):
+            m = re.fullmatch(r"([A-Za-z_]\w*)((?:\[\d+\])*)", part)
+            if not m:
+                parts = []
+                break
+            parts += [m.group(1)] + [_Item(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+        if not sep or not parts:
+            _fail("--set", "expects KEY=VALUE with a dotted key, e.g. resolution.dx=0.02 or "
+                  "fluid[0].level=0.3", got=pair)
         try:
             value = yaml.load(text, Loader=_Loader)
         except yaml.YAMLError:

@@ -281,3 +281,19 @@ def test_top_level_must_be_a_mapping(tmp_path):
 def test_yaml_text_is_not_a_path():
     with pytest.raises(CaseError, match="not YAML text"):
         parse_case("name: x\ntime: {end: 1}\n")
+
+
+def test_set_addresses_list_items_by_index():
+    """--set fluid[1].wave.rows=still changes that key of that region only; the other keys of the
+    item and the other items stay."""
+    from sph2mpi.case import dotted_overrides
+    data = {"domain": {"x_max": 2.0},
+            "fluid": [{"x": [0.0, 1.0], "level": 0.2},
+                      {"x": [1.0, 2.0], "level": 0.1,
+                       "wave": {"kind": "solitary", "height": 0.02, "x0": 1.5}}]}
+    case = parse_case(data, overrides=dotted_overrides(["fluid[1].wave.rows=still",
+                                                        "fluid[0].level=0.25"]))
+    assert case.fluid[1].wave.rows == "still" and case.fluid[1].wave.height == 0.02
+    assert case.fluid[1].level == 0.1 and case.fluid[0].level == 0.25
+    assert case.fluid[0].x == (0.0, 1.0)
+    assert parse_case(data).fluid[1].wave.rows == "displaced"

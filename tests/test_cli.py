@@ -438,6 +438,9 @@ def test_set_changes_case_keys_from_the_command_line(cli, tmp_path):
     ("resolution.spacing=0.02", "resolution.spacing: unknown key", ["allowed: dx"]),
     ("resolution.dx=[0.02", "--set resolution.dx: the value is not valid YAML", []),
     ("resolution.dx=-1", "resolution.dx: must be > 0", ["got -1.0"]),
+    ("fluid[1].level=0.3", "fluid[1]: no such item", ["fluid has 1"]),
+    ("fluid[x].level=0.3", "--set: expects KEY=VALUE", ["fluid[0].level"]),
+    ("resolution[0].dx=1", "resolution[0]: no such item", ["not a list"]),
 ])
 def test_bad_set_is_one_line(cli, tmp_path, pair, start, words):
     case = tmp_path / "c.yaml"
