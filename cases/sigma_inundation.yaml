@@ -35,6 +35,9 @@ transform:
 fluid:
   - x: [0.0, 29.0]
     level: 0.5
+    # rows: still, not the default displaced: with displaced (2 ranks, measured) the plain's edge
+    # grows earlier (1.16 m/s at 12.5 s against 0.45) and the water at the left wall (x < 0.2 m,
+    # alpha = 0.5) moves at 0.6-1.1 m/s from t = 10 s
     wave: {kind: solitary, height: 0.05, x0: 5.5, rows: still}
 
 scheme: proposed
