@@ -148,15 +148,16 @@ def plot(rows, path):
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for ax, key, label in ((axes[0], "particles", "particles"),
                            (axes[1], "wall_s", "wall time [s], mpirun -n 2")):
-        groups = dict.fromkeys((r["kind"], r["layout"], r["dx"] if r["kind"] == "sigma" else None)
-                               for r in rows if r["tag"] != "reference")
-        for kind, lay, gdx in groups:
-            rr = sorted((r for r in rows if r["kind"] == kind and r["layout"] == lay and r["tag"]
-                         != "reference" and (kind == "uniform" or r["dx"] == gdx)),
-                        key=lambda r: r[key])
+        def group(r):                     # one line per (kind, layout) and sigma spacing
+            return r["kind"], r["layout"], r["dx"] if r["kind"] == "sigma" else None
+
+        runs = [r for r in rows if r["tag"] != "reference"]
+        sigma_dx = sorted({r["dx"] for r in runs if r["kind"] == "sigma"})
+        for kind, lay, gdx in dict.fromkeys(map(group, runs)):
+            rr = sorted((r for r in runs if group(r) == (kind, lay, gdx)), key=lambda r: r[key])
             ax.loglog([r[key] for r in rr], [r["error_H"] for r in rr],
                       ("s" if kind == "uniform" else "o") + LAYOUT_LINES[lay],
-                      color="C0" if kind == "uniform" else ("C3" if gdx == 0.01 else "C1"),
+                      color="C0" if kind == "uniform" else ("C3", "C1", "C2", "C4")[sigma_dx.index(gdx) % 4],
                       label=("uniform (alpha = 1)" if kind == "uniform" else
                              f"sigma, N rows, dx {100 * gdx:g} cm") + f", rows: {lay}")
             for r in rr:
