@@ -44,11 +44,13 @@ from .transforms import TRANSFORMS, Transform, make_transform
 __all__ = [
     "CaseError", "DEFAULT_CASE_TEXT", "load_yaml", "parse_case", "Case", "Domain", "Resolution",
     "TransformSpec", "BottomSpec", "FluidRegion", "Physics", "FreeSurface", "Stabilisation", "OPS", "DS",
-    "XSPH", "Time", "Output", "Gauge", "Probe", "SCHEMES", "OUTPUT_FIELDS",
+    "XSPH", "Time", "Output", "Gauge", "Probe", "SCHEMES", "WALL_SOURCES", "OUTPUT_FIELDS",
 ]
 
 #: the operator sets of METHOD.md §2.6 (seed Table 1)
 SCHEMES = ("proposed", "conventional")
+#: the wall dummies' velocity in the PPE source (METHOD.md §5 step 6; sph2mpi/default_case.yaml)
+WALL_SOURCES = ("copy", "impermeable")
 MOMENTS = ("analysis", "real")
 PARTICLE_MASS = ("constant", "analysis_volume")
 #: particle fields an output frame may hold
@@ -331,11 +333,13 @@ class _Node:
 
 @dataclass(frozen=True)
 class Domain(_Node):
-    """Vertical side walls at real ``x_min``, ``x_max``; wall dummies up to real ``z_top`` [m] (§6.1)."""
+    """Vertical side walls at real ``x_min``, ``x_max``; wall dummies up to real ``z_top`` [m] (§6.1);
+    ``wall_source``: the dummies' velocity in the PPE source (:data:`WALL_SOURCES`)."""
 
     x_min: float = _f(0.0, _Real())
     x_max: float = _f(0.5, _Real())
     z_top: float = _f(0.5, _Real())
+    wall_source: str = _f("copy", _Str(WALL_SOURCES, what="wall source velocity"))
 
     def _check(self, path):
         if not self.x_max > self.x_min:

@@ -20,6 +20,21 @@ domain:                    # the tank: two vertical side walls and their height
   # Real height [m] up to which the side-wall dummy columns extend (METHOD.md §6.1);
   # must be above every fluid level.
   z_top: 0.5
+  # The wall dummies' velocity in the divergence of the PPE source (METHOD.md §5 steps 6-7):
+  #   copy         the Shepard copy of the fluid's predicted velocity v* (zero gradient, METHOD.md
+  #                note A): the divergence does not see the wall, which stays impermeable only
+  #                through the pressure's Neumann rows, DS and the reflection safety net. Fluid next
+  #                to a wall creeps into it (5 mm/s at the upwave wall of
+  #                cases/sigma_solitary_wave.yaml, held at 0.8 dx by DS), and a long wave loses
+  #                height over a sloping bed: uniform particles, dx = 2 cm, crest 0.0376 m at x = 5 m
+  #                against 0.0455 m in the 5 mm reference (measured).
+  #   impermeable  the same copy with the wall-normal component of the flow v^N mirrored (the
+  #                normal of the analysis wall: u_hat at the side walls, w_hat = s u + alpha w at the
+  #                bed, both in the corners). The increment v* - v^N (gravity, viscosity) is still
+  #                copied, so a still tank is unchanged (note A's spurious divergence came from
+  #                mirroring gravity). The same wave: crest 0.0436 m (measured; README, "Walls").
+  #                Not yet the default: the dam-break validations were measured with copy.
+  wall_source: copy
 
 resolution:                # particle spacing, kernel and wall layers
   # Particle spacing [m] in ANALYSIS space (METHOD.md §4.1), > 0. The real vertical spacing is dx/alpha.

@@ -90,6 +90,7 @@ class StepConfig:
     gravity_wave: float = 0.25
     dt_max: float = 5e-4
     fixed_dt: bool = False
+    wall_source: str = "copy"
 
     @property
     def support(self):
@@ -217,6 +218,9 @@ class ISPH:
         vstar[:n][fo] = v[:n][fo] + dt * (visc[fo] + self.g_vec)
         halo.refresh(vstar)
         vstar[:n][wo] = (shepard @ np.where(fluid[:, None], vstar, 0.0))[wo]
+        if c.wall_source == "impermeable":
+            vstar[:n] += wall_normal_mirror(T, x[:n], z[:n], pos_hat[:n], shepard @ np.where(
+                fluid[:, None], v, 0.0), wo, c.x_min, c.x_max)
         halo.refresh(vstar)
         div = ops.divergence(vstar)
 
@@ -400,6 +404,22 @@ class _SerialHalo:
 
     def first_error(self, message):
         return message
+
+
+def wall_normal_mirror(T, x, z, pos_hat, v_wall, walls, x_min, x_max):
+    """Velocity added to the dummies' copied ``v*`` by ``domain.wall_source: impermeable``: minus
+    twice the wall-normal component of the Shepard-copied flow velocity ``v_wall`` (METHOD.md §5
+    step 6 with the normal part of ``v^N`` mirrored; §3.3 ``v_hat = (u, s u + alpha w)``).
+
+    The normal is that of the analysis wall the dummy lies behind: ``u_hat`` for ``x < x_min`` or
+    ``x > x_max`` (side columns), ``w_hat`` for ``z_hat < 0`` (bed rows), both in the corners.
+    Returns real components ``(n, 2)``; zero on rows not in ``walls``.
+    """
+    uh, wh = T.velocity_to_analysis(x, z, v_wall[:, 0], v_wall[:, 1])
+    side = walls & ((pos_hat[:, 0] < x_min) | (pos_hat[:, 0] > x_max))
+    bed = walls & (pos_hat[:, 1] < 0.0)
+    du, dw = T.velocity_to_real(x, z, np.where(side, -2.0 * uh, 0.0), np.where(bed, -2.0 * wh, 0.0))
+    return np.column_stack((du, dw))
 
 
 def _extend(a, n):

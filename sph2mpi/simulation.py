@@ -91,6 +91,7 @@ class Simulation:
         self.config = StepConfig(
             transform=self.transform, kernel=self.kernel, dx=self.dx, h=self.h,
             x_min=d.x_min, x_max=d.x_max, z_top=d.z_top, wall_layers=res.n_wall_layers,
+            wall_source=d.wall_source,
             rho=case.physics.rho, nu=case.physics.nu, gravity=case.physics.gravity,
             scheme=case.scheme, moments=case.moments, particle_mass=case.particle_mass,
             fs_threshold=fs.threshold, fs_splash=fs.splash, fs_min_neighbors=fs.min_neighbors,

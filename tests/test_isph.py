@@ -186,3 +186,55 @@ def test_stability_monitors_name_what_when_and_where(tmp_path, field, value, wor
     with pytest.raises(UnstableRun, match=words) as err:
         sim.stepper._check(P, P.kind == FLUID, 0.125, 7, _SerialHalo(P.n))
     assert f"particle {P.gid[i]}" in str(err.value) and "x = (" in str(err.value)
+
+
+def test_wall_normal_mirror_flips_the_analysis_normal_component():
+    """``domain.wall_source: impermeable`` (METHOD.md §5 step 6, §3.3): at a bed dummy the added
+    velocity turns the analysis velocity (u_hat, w_hat) into (u_hat, -w_hat), at a side dummy into
+    (-u_hat, w_hat), at a corner dummy into (-u_hat, -w_hat); fluid rows get nothing."""
+    from sph2mpi.isph import wall_normal_mirror
+    from sph2mpi.transforms import make_transform
+    T = make_transform("sigma", bottom={"kind": "piecewise_linear", "points": [[0.2, 0.0], [0.8, 0.1]],
+                                        "smooth_width": 0.05}, eta0=0.25, H_hat=0.25, D_min=0.02)
+    rng = np.random.default_rng(3)
+    xh = np.array([0.5, -0.01, 1.01, -0.01, 0.5, 0.3])      # bed, left, right, corner, fluid x2
+    zh = np.array([-0.01, 0.1, 0.2, -0.02, 0.1, 0.2])
+    walls = np.array([True, True, True, True, False, False])
+    x, z = xh, T.to_real(xh, zh)
+    v = rng.normal(size=(6, 2))
+    dv = wall_normal_mirror(T, x, z, np.column_stack((xh, zh)), v, walls, 0.0, 1.0)
+    u0, w0 = T.velocity_to_analysis(x, z, v[:, 0], v[:, 1])
+    u1, w1 = T.velocity_to_analysis(x, z, v[:, 0] + dv[:, 0], v[:, 1] + dv[:, 1])
+    su = np.array([1, -1, -1, -1, 1, 1])
+    sw = np.array([-1, 1, 1, -1, 1, 1])
+    np.testing.assert_allclose(u1, su * u0, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(w1, sw * w0, rtol=0, atol=1e-14)
+    assert np.all(dv[~walls] == 0.0) and abs(T.s(x[0], z[0])) > 0.05   # the bed dummy is on the slope
+
+
+@pytest.mark.parametrize("source", ["copy", "impermeable"])
+def test_a_flow_into_the_side_walls_is_stopped_only_by_impermeable_walls(tmp_path, source):
+    """One step of the still tank started with u = -5 cm/s everywhere (METHOD.md §5 steps 6-10).
+    With ``copy`` the dummies take the fluid's velocity, the divergence is zero and the water flows
+    on through the walls (measured: wall columns -0.0487 m/s, kinetic energy 0.996 of the start).
+    With ``impermeable`` the wall columns slow down, turn upwards at the wall the flow runs into and
+    downwards at the other, and the projection removes energy (measured: -0.0297 m/s, w = +-0.031
+    m/s, energy 0.535)."""
+    u0 = -0.05
+    sim = tank(tmp_path, **{"domain.wall_source": source})
+    case = sim.case.to_dict()
+    case["fluid"][0]["velocity"] = [u0, 0.0]
+    sim = load_case(case)
+    sim.run(end=sim.case.time.dt_max, write=False, quiet=True)
+    P = sim.particles
+    f = P.kind[:P.n_owned] == FLUID
+    x, v = P.x[:P.n_owned][f], P.v[:P.n_owned][f]
+    left, right = x[:, 0] < sim.dx, x[:, 0] > sim.case.domain.x_max - sim.dx
+    energy = float(np.sum(v ** 2) / (len(v) * u0 ** 2))
+    if source == "copy":
+        assert np.all(np.abs(v[left | right, 0] - u0) < 0.05 * abs(u0)) and energy > 0.99
+    else:
+        assert v[left, 0].mean() > 0.7 * u0 and v[right, 0].mean() > 0.7 * u0, v[left | right, 0].mean()
+        assert v[left, 1].mean() > 0.4 * abs(u0) and v[right, 1].mean() < -0.4 * abs(u0)
+        assert abs(v[left, 1].mean() + v[right, 1].mean()) < 1e-6     # the tank is symmetric
+        assert energy < 0.7 and np.abs(v).max() < 2.0 * abs(u0)
