@@ -3,7 +3,9 @@
 ``run(name, case, out, ranks)`` writes ``case`` (a case mapping) to ``out/<name>.yaml`` and runs
 ``mpirun -n ranks python -m sph2mpi`` on it, unless ``out/summary.json`` says it finished. A run
 that was interrupted (frames on disk, no summary) continues with ``--restart`` (the summary's wall
-time is then that of the last segment only, marked ``restarted``).
+time is then that of the last segment only, marked ``restarted``). A run directory made with a
+different case (compared after filling in the defaults, ``output.directory`` aside) is refused
+with the first differing key: rerun with ``--fresh`` or give another runs directory.
 """
 
 import json
@@ -17,10 +19,48 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
+def _normalised(case):
+    from sph2mpi.case import parse_case
+    d = parse_case(case).to_dict()
+    d["output"].pop("directory", None)
+    return d
+
+
+def _first_difference(a, b, path=""):
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(dict.fromkeys(list(a) + list(b))):
+            d = _first_difference(a.get(k), b.get(k), f"{path}.{k}" if path else k)
+            if d:
+                return d
+        return None
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            d = _first_difference(x, y, f"{path}[{i}]")
+            if d:
+                return d
+        return None
+    return None if a == b else f"{path}: {a!r} there, {b!r} now"
+
+
+def _same_case(stored_path, case):
+    """Refuse to reuse or continue a run directory whose stored case is not ``case``."""
+    if not os.path.exists(stored_path):
+        return
+    import yaml
+    with open(stored_path) as f:
+        stored = yaml.safe_load(f)
+    diff = _first_difference(_normalised(stored), _normalised(case))
+    if diff:
+        sys.exit(f"{os.path.dirname(stored_path)} holds a run of a different case ({diff}); "
+                 f"rerun it with --fresh or give another runs directory (--runs)")
+
+
 def run(name, case, out, ranks, fresh=False, label="run"):
     """Run the case mapping ``case`` (its ``name`` must be ``name``) on ``ranks`` ranks into
     ``out``; returns the summary dict (exit code, wall time, steps, particles, t_end, dx)."""
     summary_path = os.path.join(out, "summary.json")
+    if not fresh:
+        _same_case(os.path.join(out, name + ".yaml"), case)
     if os.path.exists(summary_path) and not fresh:
         with open(summary_path) as f:
             return json.load(f)

@@ -8,7 +8,8 @@
 Case: ``cases/sigma_solitary_wave.yaml`` (a solitary wave, H/d = 0.2, from 0.2 m depth up a 1:20
 slope onto a 0.1 m shelf), to ``--end`` (4 s: the crest reaches the shelf's end).
 
-* reference: uniform particles at ``--ref-dx`` (default 5 mm);
+* reference: uniform particles at ``--ref-dx`` (default 7 mm; 5 mm took 2.8 h on 2 ranks) in the
+  layout ``--ref-layout`` (default ``displaced``);
 * uniform runs at ``--uniform-dx`` (2, 1.4, 1 cm);
 * sigma runs with ``N`` rows in every column (``--rows`` 8, 12, 16, 24; ``H_hat = N dx``) at each
   horizontal spacing ``--sigma-dx`` (1 and 2 cm): real vertical spacing ``D / N``; at 1 cm coarser
@@ -16,16 +17,18 @@ slope onto a 0.1 m shelf), to ``--end`` (4 s: the crest reaches the shelf's end)
   flat particles (alpha = N dx / D > 1) except N = 8 in the deep part. A combination the map
   cannot hold (alpha above 4 on the 0.1 m shelf: N = 24 at 2 cm) is reported and not run.
 
-Wave layouts (``--layouts``, ``fluid[0].wave.rows``): ``fill`` (the layout of the first runs: rows
-of dx up to the wave's surface) and ``displaced`` (the still water's particles moved by the wave's
-displacement); the uniform and sigma runs are made with each, the reference with ``fill`` only
-(tags of the other layouts end in ``_<layout>``). Savings compare runs of the same layout.
+Wave layouts (``--layouts``, ``fluid[0].wave.rows``; default ``displaced``, the case's): ``fill``
+(rows of dx up to the wave's surface; the first runs' layout, worse at every resolution:
+``bench/results/sigma_savings_copy_walls.csv``) and ``displaced`` (the still water's particles
+moved by the wave's displacement); the uniform and sigma runs are made with each (tags of the
+layouts other than ``fill`` end in ``_<layout>``). Savings compare runs of the same layout.
 
 "Uniform particles" are the bottom-fitted map with alpha = 1: spacing dx in both directions, rows
 following the bed (sph2mpi's identity map has no bed but z = 0); their number of rows is D / dx.
 Every run uses the case's settings otherwise, ``time.dt_max = 0.05 s/m * dx`` (5e-4 s per cm), on
 ``--ranks`` ranks, one after the other, each into ``runs/sigma_savings/<tag>/`` (a finished run is
-not repeated; an interrupted one continues with --restart).
+not repeated; an interrupted one continues with --restart; a directory holding a run of a
+different case is refused: ``--fresh`` or another ``--runs``).
 
 Gauge error: for each gauge G1-G5 the RMSE of the water level against the reference's over
 [0, end], in units of the wave height H = 0.04 m; the run's error is the mean over the gauges.
@@ -81,9 +84,10 @@ def sigma_case(dx, rows, end, layout="fill"):
 
 
 def jobs(args):
-    """``(tag, kind, dx, rows, layout, case)`` of every run; the reference is always ``fill``."""
+    """``(tag, kind, dx, rows, layout, case)`` of every run (the reference in ``--ref-layout``)."""
     from sph2mpi.case import CaseError, parse_case
-    out = [("reference", "uniform", args.ref_dx, None, "fill", uniform_case(args.ref_dx, args.end))]
+    out = [("reference", "uniform", args.ref_dx, None, args.ref_layout,
+            uniform_case(args.ref_dx, args.end, args.ref_layout))]
     for lay in args.layouts:
         sfx = "" if lay == "fill" else f"_{lay}"
         out += [(f"uniform_dx{100 * dx:g}cm{sfx}", "uniform", dx, None, lay,
@@ -203,11 +207,12 @@ def plot_gauges(rows, runs, names, path):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--end", type=float, default=4.0)
-    ap.add_argument("--ref-dx", type=float, default=0.005)
+    ap.add_argument("--ref-dx", type=float, default=0.007)
+    ap.add_argument("--ref-layout", default="displaced", choices=list(LAYOUT_LINES))
     ap.add_argument("--uniform-dx", type=float, nargs="+", default=[0.02, 0.014, 0.01])
     ap.add_argument("--sigma-dx", type=float, nargs="+", default=[0.01, 0.02])
     ap.add_argument("--rows", type=int, nargs="+", default=[8, 12, 16, 24])
-    ap.add_argument("--layouts", nargs="+", default=["fill", "displaced"],
+    ap.add_argument("--layouts", nargs="+", default=["displaced"],
                     choices=list(LAYOUT_LINES), help="wave row layouts (fluid[0].wave.rows)")
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--fresh", action="store_true", help="run every point again")
