@@ -259,8 +259,11 @@ def main(argv=None):
         plot_gauges(sel, args.runs, names,
                     base + ("_gauges.png" if lay == "fill" else f"_gauges_{lay}.png"))
     for r in rows:
-        extra = (f"  uniform needs {r['saving_particles']:.2f}x the particles, "
-                 f"{r['saving_wall_s']:.2f}x the wall time" if "saving_particles" in r else "")
+        extra = ""
+        if "saving_particles" in r:
+            extra = (f"  uniform needs {r['saving_particles']:.2f}x the particles, "
+                     f"{r['saving_wall_s']:.2f}x the wall time" if np.isfinite(r["saving_particles"])
+                     else "  error outside the uniform runs' range")
         print(f"{r['tag']:24s} {r['particles']:7d} particles {r['wall_s']:8.0f} s  "
               f"error {r['error_H']:.4f} H{extra}")
     print(f"wrote {args.out}")
