@@ -33,6 +33,13 @@ def dam_over_bump_ops_velocity(tmp):
                                                "ops": {"enabled": True, "velocity_correction": True}})
 
 
+def dam_over_bump_impermeable(tmp):
+    """The same flow with ``domain.wall_source: impermeable`` (the dummies' mirrored normal flow)."""
+    return scenes.dam_over_bump(tmp, solver={"ksp_rtol": 1e-13, "ksp_atol": 1e-12},
+                                domain={"x_min": 0.0, "x_max": 0.8, "z_top": 0.4,
+                                        "wall_source": "impermeable"})
+
+
 def run(case, comm, steps, check_ownership=False):
     sim = load_case(case, comm=comm)
     n0 = sim.n_particles
@@ -56,7 +63,8 @@ def compare(par, ser):
 
 @pytest.mark.mpi(nprocs=(2, 3))
 @pytest.mark.parametrize("make, steps", [(cosine_tank, 40), (dam_over_bump, 300),
-                                         (dam_over_bump_ops_velocity, 150)])
+                                         (dam_over_bump_ops_velocity, 150),
+                                         (dam_over_bump_impermeable, 150)])
 def test_rank_count_invariance(comm, tmp_path_factory, make, steps):
     from mpi4py import MPI
     tmp = comm.bcast(str(tmp_path_factory.mktemp("inv")) if comm.rank == 0 else None)
