@@ -209,8 +209,9 @@ class ISPH:
 
         # viscous term with no-slip dummy velocities v_w = 2 v_wall - sum_f w_wf v_f (steps 3-4)
         v = P.v
+        v_copy = shepard @ np.where(fluid[:, None], v, 0.0)     # Shepard copy of v^N at the dummies
         v_visc = v.copy()
-        v_visc[:n][wo] = -(shepard @ np.where(fluid[:, None], v, 0.0))[wo]
+        v_visc[:n][wo] = -v_copy[wo]
         halo.refresh(v_visc)
         visc = c.nu * np.column_stack((ops.lap @ v_visc[:, 0], ops.lap @ v_visc[:, 1]))
         # predictor (step 5); dummies copy it, zero gradient (step 6, note A)
@@ -219,8 +220,8 @@ class ISPH:
         halo.refresh(vstar)
         vstar[:n][wo] = (shepard @ np.where(fluid[:, None], vstar, 0.0))[wo]
         if c.wall_source == "impermeable":
-            vstar[:n] += wall_normal_mirror(T, x[:n], z[:n], pos_hat[:n], shepard @ np.where(
-                fluid[:, None], v, 0.0), wo, c.x_min, c.x_max)
+            vstar[:n] += wall_normal_mirror(T, x[:n], z[:n], pos_hat[:n], v_copy, wo,
+                                            c.x_min, c.x_max)
         halo.refresh(vstar)
         div = ops.divergence(vstar)
 
