@@ -36,13 +36,10 @@ RUNS = {
 
 
 def _last_frame(run_dir, name):
-    """The last complete frame of a run, whatever the output layout of this version."""
-    try:
-        from sph2mpi.io.frames import read_frames          # one file per frame
-        return read_frames(run_dir, last=True)[0]
-    except ImportError:
-        from sph2mpi.output import read_frames              # one file per run
-        return read_frames(os.path.join(run_dir, name + ".h5"), last=True)[0]
+    """The last complete frame of a run: one run file (before issue 17) or the run directory."""
+    from sph2mpi.io.frames import read_frames
+    h5 = os.path.join(run_dir, name + ".h5")
+    return read_frames(h5 if os.path.exists(h5) else run_dir, last=True)[0]
 
 
 def _run(ranks, args, out, name, restart=None):

@@ -30,9 +30,9 @@ def one(case_name, scheme, end, outdir, overrides=None, tag=""):
     import petsc4py
     petsc4py.init([sys.argv[0]])
     import yaml
-    from sph2mpi import diagnostics
-    from sph2mpi.isph import UnstableRun
-    from sph2mpi.ppe import PPEError
+    from sph2mpi.io import diagnostics
+    from sph2mpi.isph.step import UnstableRun
+    from sph2mpi.parallel.pressure_solver import PPEError
     from sph2mpi.runtime import tune_malloc
     from sph2mpi.simulation import load_case
     tune_malloc()
@@ -130,7 +130,7 @@ def plot(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-    from sph2mpi.output import read_frames
+    from sph2mpi.io.frames import read_frames
     fig, axes = plt.subplots(1, len(CASES), figsize=(12, 4), sharey=True)
     for ax, name in zip(axes, CASES):
         for r in results:

@@ -70,7 +70,7 @@ def run(name, case, out, ranks, fresh=False, label="run"):
             if os.path.exists(os.path.join(out, stale)):
                 os.remove(os.path.join(out, stale))
     import yaml
-    from sph2mpi.output import read_frames
+    from sph2mpi.io.frames import read_frames
     case = dict(case, output=dict(case.get("output", {}), directory=out))
     case_path = os.path.join(out, name + ".yaml")
     with open(case_path, "w") as f:

@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
-from sph2mpi import operators as op
-from sph2mpi.kernels import get_kernel
-from sph2mpi.neighbors import build_neighbors
+from sph2mpi.core import operators as op
+from sph2mpi.core.kernels import get_kernel
+from sph2mpi.core.neighbours import build_neighbors
 from sph2mpi.runtime import tune_malloc
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -136,7 +136,7 @@ def plot_fields(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-    from sph2mpi.output import read_frames
+    from sph2mpi.io.frames import read_frames
     picks = [("alpha", 2.5), ("R", 0.05)]
     panels = [("conventional", "seed"), ("proposed", "seed"), ("proposed", "improved")]
     fig, axes = plt.subplots(2, 4, figsize=(16, 6.5), gridspec_kw={"width_ratios": [1, 1, 1, 0.8]})

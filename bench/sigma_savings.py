@@ -105,7 +105,7 @@ def jobs(args):
 
 
 def gauges(out, name):
-    from sph2mpi.output import read_gauges
+    from sph2mpi.io.frames import read_gauges
     path = os.path.join(out, name + "_gauges.csv")
     return read_gauges(path) if os.path.exists(path) else None
 

@@ -132,7 +132,7 @@ def run_case(name, ranks, runs, quick, fresh):
 
 def gauges_of(runs, name):
     """The gauge series of a finished run (one with a summary), else None."""
-    from sph2mpi.output import read_gauges
+    from sph2mpi.io.frames import read_gauges
     path = os.path.join(runs, name, name + "_gauges.csv")
     done = os.path.exists(os.path.join(runs, name, "summary.json"))
     return read_gauges(path) if done and os.path.exists(path) else None
@@ -279,9 +279,9 @@ def estimator_table(runs, path):
     """Every gauge estimator of ``diagnostics.water_levels`` re-read from the saved frames of the
     finished Lobovsky and CADAM runs (so at the frames' sampling: 20 Hz and 2 Hz, not the live
     gauges'): RMSE per estimator, gauge and measured series, written to ``path`` (CSV)."""
-    from sph2mpi import diagnostics
-    from sph2mpi.output import read_frames
-    from sph2mpi.particles import Particles
+    from sph2mpi.io import diagnostics
+    from sph2mpi.io.frames import read_frames
+    from sph2mpi.core.particles import Particles
     from sph2mpi.simulation import load_case
     rows = []
     for name in ("dambreak_lobovsky", "dambreak_cadam_bump"):
@@ -354,7 +354,7 @@ def field_snapshots(runs, name, times, path, title, xlim, zlim, pmax, aspect=Non
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from sph2mpi.output import read_frames
+    from sph2mpi.io.frames import read_frames
     if gauges_of(runs, name) is None:
         return
     frames = read_frames(os.path.join(runs, name, name + ".h5"))

@@ -18,7 +18,7 @@ written before stays readable).
 import math
 import sys
 
-from . import __version__
+from sph2mpi import __version__
 
 USAGE = """usage: python -m sph2mpi CASE.yaml [--quiet] [--end T] [--steps N] [--restart RUN.h5]
                           [--quick] [--set KEY=VALUE ...] [PETSc options]
@@ -106,7 +106,7 @@ def main(argv=None):
         print(f"sph2mpi {__version__}")
         return 0
     if argv[0] == "--print-default-case":
-        from .case import DEFAULT_CASE_TEXT
+        from sph2mpi.case import DEFAULT_CASE_TEXT
         print(DEFAULT_CASE_TEXT, end="")
         return 0
     try:
@@ -121,17 +121,17 @@ def main(argv=None):
     import petsc4py
     petsc4py.init([sys.argv[0]] + petsc_argv)
 
-    from .case import CaseError
-    from .isph import UnstableRun
-    from .ppe import PPEError, SolverOptionsError, unused_options
+    from sph2mpi.case import CaseError
+    from sph2mpi.isph.step import UnstableRun
+    from sph2mpi.parallel.pressure_solver import PPEError, SolverOptionsError, unused_options
     from .runtime import tune_malloc
     from .simulation import load_case
     tune_malloc()
-    from .parallel import abort, world_rank, world_size
+    from sph2mpi.parallel.slabs import abort, world_rank, world_size
     root = world_rank() == 0
     started = False
     try:
-        from .case import dotted_overrides
+        from sph2mpi.case import dotted_overrides
         sim = load_case(case_path, quick=ours["quick"], overrides=dotted_overrides(ours["set"]))
         if ours["restart"] is not None:
             sim.restart(ours["restart"])

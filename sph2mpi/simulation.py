@@ -2,7 +2,7 @@
 
 The time loop, the output cadence (HDF5 frames, gauges), the progress line and the monitors. A run
 that goes unstable or whose pressure solve fails stops with the diagnostic of
-:class:`~sph2mpi.isph.UnstableRun` / :class:`~sph2mpi.ppe.PPEError`, after writing the state at
+:class:`~sph2mpi.isph.step.UnstableRun` / :class:`~sph2mpi.parallel.pressure_solver.PPEError`, after writing the state at
 failure as a last frame; every frame written before stays readable.
 """
 
@@ -15,19 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import diagnostics, ppe
-from .case import Case, CaseError, parse_case
-from .isph import ISPH, StepConfig, UnstableRun
-from .kernels import get_kernel
-from .parallel import SlabDecomposition
-from .ppe import PPEError, PressureSolver
-from .particles import FLUID, Particles
-from .scene import Region, build_scene, column_weights
-from .waves import SolitaryWave
+from sph2mpi.io import diagnostics
+from sph2mpi.io.fields import RESTART_FIELDS
+from sph2mpi.parallel import pressure_solver as ppe
+from sph2mpi.case import Case, CaseError, parse_case
+from sph2mpi.isph.step import ISPH, StepConfig, UnstableRun
+from sph2mpi.core.kernels import get_kernel
+from sph2mpi.parallel.slabs import SlabDecomposition
+from sph2mpi.parallel.pressure_solver import PPEError, PressureSolver
+from sph2mpi.core.particles import FLUID, Particles
+from sph2mpi.scene.layout import Region, build_scene, column_weights
+from sph2mpi.scene.waves import SolitaryWave
 
 
-#: fields every frame holds, whatever ``output.fields`` asks for: what a restart reads
-RESTART_FIELDS = ("position", "velocity", "pressure", "kind", "id", "volume")
 
 
 def load_case(source, comm=None, quick=False, overrides=None):
@@ -123,7 +123,7 @@ class Simulation:
 
     def step(self, until=None):
         """One time step (collective): migrate, rebalance every ``parallel.rebalance_every`` steps
-        when needed, build the ghost layer, advance; returns the :class:`~sph2mpi.isph.StepInfo`.
+        when needed, build the ghost layer, advance; returns the :class:`~sph2mpi.isph.step.StepInfo`.
         ``until``: a time not to step past: the step ends on it when it is at most one step away
         and takes half the remaining time when it is less than two steps away (so the last step
         is never a sliver); both within 1e-9 dt, so that rounding in the accumulated time does not
@@ -172,7 +172,7 @@ class Simulation:
         Raises :class:`CaseError` naming the file and the problem when it cannot be read, holds
         no complete frame, or does not match the case (particle count, ids, kinds, volumes).
         """
-        from .output import read_frames
+        from sph2mpi.io.frames import read_frames
         path = str(path)
         problem, frame = None, None
         try:
@@ -331,7 +331,7 @@ class Simulation:
         ``output.gauge_interval`` (default every step), a progress line at most every
         ``output.progress_interval`` wall seconds on rank 0 unless ``quiet``.
         """
-        from .output import RunWriter
+        from sph2mpi.io.frames import RunWriter
         case = self.case
         end = case.time.end if end is None else float(end)
         stream = sys.stdout if stream is None else stream

@@ -3,9 +3,9 @@ random shift of +-jitter*dx in each coordinate."""
 
 import numpy as np
 
-from sph2mpi.kernels import get_kernel
-from sph2mpi.neighbors import build_neighbors
-from sph2mpi.operators import Stencil
+from sph2mpi.core.kernels import get_kernel
+from sph2mpi.core.neighbours import build_neighbors
+from sph2mpi.core.operators import Stencil
 
 
 def jittered_lattice(nx, nz, dx, jitter=0.25, seed=0, origin=(0.0, 0.0)):

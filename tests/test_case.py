@@ -9,7 +9,7 @@ import yaml
 
 from sph2mpi.case import (DEFAULT_CASE_TEXT, Case, CaseError, FluidRegion, Gauge, load_yaml,
                           parse_case)
-from sph2mpi.transforms import BottomFitted, Ellipsoidal, Identity
+from sph2mpi.core.transforms import BottomFitted, Ellipsoidal, Identity
 
 CASES = sorted((Path(__file__).resolve().parents[1] / "cases").glob("*.yaml"))
 

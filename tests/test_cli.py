@@ -1,4 +1,4 @@
-"""The command line (``python -m sph2mpi``), the shipped cases run for a few steps, and sph2mpi.plot.
+"""The command line (``python -m sph2mpi``), the shipped cases run for a few steps, and sph2mpi.io.plot.
 
 * Bad case files: exit code 2 and exactly one ``sph2mpi: error: <key path>: ...`` line, no traceback
   (in-process through ``sph2mpi.__main__.main``; one of them also in a real subprocess).
@@ -48,7 +48,7 @@ def cli(capsys):
     """``cli(args) -> (rc, stdout, stderr)`` through ``main`` in this process."""
     from petsc4py import PETSc
 
-    from sph2mpi.ppe import unused_options
+    from sph2mpi.parallel.pressure_solver import unused_options
 
     def run(args):
         # main() reports every option left unused in PETSc's (process-wide) database; drop any an
@@ -318,7 +318,7 @@ def test_the_cases_are_there():
 
 @pytest.mark.parametrize("name", [p.name for p in CASES])
 def test_case_runs_five_steps(five_steps, name):
-    from sph2mpi.output import read_frames
+    from sph2mpi.io.frames import read_frames
     out, runs = five_steps
     sim, summary = runs[name]
     assert summary.steps == 5 and sim.step_no == 5
@@ -354,7 +354,7 @@ def test_case_runs_five_steps(five_steps, name):
 
 
 def test_plot_pressure_writes_a_png(five_steps, tmp_path):
-    from sph2mpi.plot import plot_gauges, plot_pressure
+    from sph2mpi.io.plot import plot_gauges, plot_pressure
     h5 = five_steps[1]["hydrostatic_tank.yaml"][1].output
     png = tmp_path / "pressure.png"
     assert plot_pressure(h5, png) == str(png)
@@ -371,8 +371,8 @@ def test_plot_pressure_writes_a_png(five_steps, tmp_path):
 
 
 def test_plot_cli_and_a_run_without_gauges(tmp_path, capsys):
-    from sph2mpi.output import RunWriter
-    from sph2mpi.plot import main as plot_main
+    from sph2mpi.io.frames import RunWriter
+    from sph2mpi.io.plot import main as plot_main
     pos = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1], [-0.05, 0.0]])
     with RunWriter(tmp_path, "nogauge", "name: nogauge\n") as w:
         w.write_frame(0.25, 3, {"position": pos, "pressure": np.array([10.0, 20.0, 0.0, 0.0]),
@@ -390,7 +390,7 @@ def test_plot_cli_and_a_run_without_gauges(tmp_path, capsys):
 
 
 def test_plot_module_does_not_import_matplotlib():
-    r = subprocess.run([sys.executable, "-c", "import sys, sph2mpi.plot; print('matplotlib' in sys.modules)"],
+    r = subprocess.run([sys.executable, "-c", "import sys, sph2mpi.io.plot; print('matplotlib' in sys.modules)"],
                        env=_env(), capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"
@@ -401,7 +401,7 @@ def test_unstable_run_stops_with_diagnostic_and_exit_3(tmp_path, cli):
     (measured by bench/paper_hydrostatics.py --extended): the run stops with exit code 3 and one
     line naming the monitor, step, time, particle and position; the frames written so far and the
     state at failure stay readable."""
-    from sph2mpi.output import read_frames
+    from sph2mpi.io.frames import read_frames
     with open(ROOT / "cases" / "hydrostatic_ellipsoidal.yaml") as f:
         case = yaml.safe_load(f)
     case["transform"] = {"kind": "ellipsoidal", "alpha": 0.25}

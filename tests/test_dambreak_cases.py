@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from sph2mpi.case import CaseError, parse_case
-from sph2mpi.output import read_frames, read_gauges
+from sph2mpi.io.frames import read_frames, read_gauges
 from sph2mpi.simulation import load_case
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
@@ -114,10 +114,10 @@ def test_gauge_estimators_on_a_column_with_a_jet_above():
     """A 10-row column on the bed and a 3-row blob 5 dx above it (a jet): "highest" reads the
     blob, "column" the column, "volume" the 13 rows' volume as a depth; nothing on the bed reads
     dry (nan) for "column" and 3 rows for "volume"."""
-    from sph2mpi import diagnostics
-    from sph2mpi.particles import Particles
-    from sph2mpi.kernels import get_kernel
-    from sph2mpi.transforms import make_transform
+    from sph2mpi.io import diagnostics
+    from sph2mpi.core.particles import Particles
+    from sph2mpi.core.kernels import get_kernel
+    from sph2mpi.core.transforms import make_transform
     dx = 0.01
     xs, zs = np.meshgrid((np.arange(10) + 0.5) * dx, (np.arange(10) + 0.5) * dx, indexing="ij")
     col = np.column_stack((xs.ravel(), zs.ravel()))
@@ -144,7 +144,7 @@ def test_pressure_picture_of_a_long_channel_is_wide(tmp_path):
     # the 5.6 m x 0.11 m sill channel at equal aspect would be a line: it is drawn exaggerated
     import struct
 
-    from sph2mpi.plot import plot_pressure
+    from sph2mpi.io.plot import plot_pressure
     sim = load_case(quick(CASES / "dambreak_triangular_sill.yaml", tmp_path))
     summary = sim.run(quiet=True)
     png = plot_pressure(summary.output, tmp_path / "p.png")
@@ -158,8 +158,8 @@ def test_fill_gauge_reads_still_levels_and_ignores_a_lone_splash(tmp_path):
     """The kernel wave probe reads the still level of the shipped tanks to 0.05 dx (over the
     cosine bed, under alpha = 2.5 and sigma; the volume probe to 0.1 dx), and a single particle 5 dx above the water is not
     water for it (fill < 1/2) while "highest" would need neighbours to ignore it."""
-    from sph2mpi import diagnostics
-    from sph2mpi.particles import Particles
+    from sph2mpi.io import diagnostics
+    from sph2mpi.core.particles import Particles
     for name, xs in (("hydrostatic_tank", [0.13, 0.25]), ("hydrostatic_ellipsoidal", [0.25]),
                      ("hydrostatic_cosine_bottom", [0.13, 0.25, 0.37]),
                      ("sigma_lake_at_rest", [0.5, 5.0, 9.5])):

@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 import yaml
 
-from sph2mpi import diagnostics, operators as op
-from sph2mpi.ds import ds_velocity
-from sph2mpi.particles import FLUID, WALL
+from sph2mpi.io import diagnostics
+from sph2mpi.core import operators as op
+from sph2mpi.isph.stabilisation import ds_velocity
+from sph2mpi.core.particles import FLUID, WALL
 from sph2mpi.simulation import load_case
 
 from lattice import jittered_lattice, stencil
@@ -174,7 +175,7 @@ def test_ds_matches_pairwise_reference():
 def test_stability_monitors_name_what_when_and_where(tmp_path, field, value, words):
     """Each monitor of isph.ISPH._check stops the run with a message naming the monitor, the step,
     the time, the particle and its position (METHOD.md; DEVELOPERS.md 'a run that goes unstable')."""
-    from sph2mpi.isph import UnstableRun, _SerialHalo
+    from sph2mpi.isph.step import UnstableRun, _SerialHalo
     sim = tank(tmp_path)
     sim.step()
     P = sim.particles
@@ -192,8 +193,8 @@ def test_wall_normal_mirror_flips_the_analysis_normal_component():
     """``domain.wall_source: impermeable`` (METHOD.md §5 step 6, §3.3): at a bed dummy the added
     velocity turns the analysis velocity (u_hat, w_hat) into (u_hat, -w_hat), at a side dummy into
     (-u_hat, w_hat), at a corner dummy into (-u_hat, -w_hat); fluid rows get nothing."""
-    from sph2mpi.isph import wall_normal_mirror
-    from sph2mpi.transforms import make_transform
+    from sph2mpi.isph.step import wall_normal_mirror
+    from sph2mpi.core.transforms import make_transform
     T = make_transform("sigma", bottom={"kind": "piecewise_linear", "points": [[0.2, 0.0], [0.8, 0.1]],
                                         "smooth_width": 0.05}, eta0=0.25, H_hat=0.25, D_min=0.02)
     rng = np.random.default_rng(3)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from sph2mpi.kernels import KERNELS, get_kernel, w_dwdr
-from sph2mpi.operators import gradient0
+from sph2mpi.core.kernels import KERNELS, get_kernel, w_dwdr
+from sph2mpi.core.operators import gradient0
 
 from lattice import jittered_lattice, stencil
 

@@ -5,7 +5,7 @@ decomposition (issue 4) relies on. Runs under ``mpirun -n 2`` and ``-n 3`` (./ru
 import numpy as np
 import pytest
 
-from sph2mpi import operators as op
+from sph2mpi.core import operators as op
 
 from lattice import jittered_lattice, stencil
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sph2mpi.neighbors import METHODS, build_neighbors
+from sph2mpi.core.neighbours import METHODS, build_neighbors
 
 
 def brute_force(pos, radius, n_owned):

@@ -4,7 +4,7 @@ fallback at free edges (METHOD.md §2, §4.3)."""
 import numpy as np
 import pytest
 
-from sph2mpi import operators as op
+from sph2mpi.core import operators as op
 
 import reference as ref
 from lattice import interior, jittered_lattice, stencil

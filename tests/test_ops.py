@@ -5,8 +5,8 @@ velocity to the shifted position exactly for linear fields; it leaves still wate
 import numpy as np
 import yaml
 
-from sph2mpi import operators as op
-from sph2mpi.ops import taylor_velocity
+from sph2mpi.core import operators as op
+from sph2mpi.isph.shifting import taylor_velocity
 from sph2mpi.simulation import load_case
 
 from lattice import jittered_lattice, stencil

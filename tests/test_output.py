@@ -1,4 +1,4 @@
-"""Run output (sph2mpi.output): frames round-trip, XDMF for ParaView, gauges, safety against SIGKILL.
+"""Run output (sph2mpi.io.frames): frames round-trip, XDMF for ParaView, gauges, safety against SIGKILL.
 
 The kill tests run a real writer in a subprocess and SIGKILL it mid-run; the commit-order test
 replays every intermediate state of each write session's in-place commit (what a kill between
@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 
 import sph2mpi
-from sph2mpi import output
-from sph2mpi.output import RunWriter, read_frames, read_gauges
+from sph2mpi.io import frames as output
+from sph2mpi.io.frames import RunWriter, read_frames, read_gauges
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(TESTS)
@@ -249,7 +249,7 @@ def test_bad_input_names_the_field(tmp_path):
 CHILD = r"""
 import sys
 sys.path.insert(0, sys.argv[4])
-from sph2mpi.output import RunWriter
+from sph2mpi.io.frames import RunWriter
 from test_output import kill_fields
 out_dir, n, nframes = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 with RunWriter(out_dir, "run", "case: kill\n", gauges=[("G1", 1.0), ("G2", 2.0)]) as w:
@@ -609,7 +609,7 @@ def test_read_frames_last_reads_only_the_last_complete_frame(tmp_path, monkeypat
 CHILD_RESUME = r"""
 import sys
 sys.path.insert(0, sys.argv[4])
-from sph2mpi.output import RunWriter
+from sph2mpi.io.frames import RunWriter
 from test_output import kill_fields, write_resume_run
 out_dir, n, nframes, mode = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[5]
 if mode == "new":

@@ -6,8 +6,8 @@ import itertools
 import numpy as np
 import pytest
 
-from sph2mpi import operators as op
-from sph2mpi.ppe import PPEError, PressureSolver
+from sph2mpi.core import operators as op
+from sph2mpi.parallel.pressure_solver import PPEError, PressureSolver
 
 from lattice import interior, jittered_lattice, stencil
 

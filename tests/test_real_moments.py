@@ -1,4 +1,4 @@
-"""Real-space Taylor moments (case key ``moments: real``, :mod:`sph2mpi.schemes`).
+"""Real-space Taylor moments (case key ``moments: real``, :mod:`sph2mpi.isph.schemes`).
 
 The seed's operators are exact for polynomials of the analysis coordinates; with real moments
 eq. 10 and SPH(2) are exact for polynomials of the *real* coordinates on any transform and any
@@ -9,9 +9,9 @@ round-off. For constant alpha and beta = 0 (ellipsoidal particles) the two are t
 import numpy as np
 import pytest
 
-from sph2mpi import operators as op
-from sph2mpi import schemes
-from sph2mpi.transforms import make_transform
+from sph2mpi.core import operators as op
+from sph2mpi.isph import schemes
+from sph2mpi.core.transforms import make_transform
 
 from lattice import interior, jittered_lattice, stencil
 
@@ -123,10 +123,10 @@ def test_surface_scan_keeps_exactly_the_top_row_over_a_cosine_bed(R):
     them: div r_hat < 1.7 also flags second-row particles where the analysis surface is steep
     (1.58 at R = 8 cm), and the corner particle beside each side wall sits at 1.50-1.54 (the
     reason for 1.7, not Lee et al.'s 1.5). After the scan exactly the top row is left."""
-    from sph2mpi.neighbors import build_neighbors
-    from sph2mpi.particles import FLUID
-    from sph2mpi.scene import Region, build_scene
-    from sph2mpi.kernels import get_kernel
+    from sph2mpi.core.neighbours import build_neighbors
+    from sph2mpi.core.particles import FLUID
+    from sph2mpi.scene.layout import Region, build_scene
+    from sph2mpi.core.kernels import get_kernel
     transform = make_transform("bottom_fitted", bottom={"kind": "cosine", "R": R, "Lx": 0.5}) \
         if R else make_transform("identity")
     dx = 0.01

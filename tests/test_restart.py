@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from sph2mpi.case import CaseError
-from sph2mpi.output import read_frames, read_gauges
+from sph2mpi.io.frames import read_frames, read_gauges
 from sph2mpi.simulation import load_case
 
 import scenes

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 import yaml
 
-from sph2mpi.bottoms import Flat, PiecewiseLinear
+from sph2mpi.core.bottoms import Flat, PiecewiseLinear
 from sph2mpi.case import CaseError, parse_case
-from sph2mpi.diagnostics import fluid_volume
+from sph2mpi.io.diagnostics import fluid_volume
 from sph2mpi.simulation import load_case
-from sph2mpi.waves import SolitaryWave
-from sph2mpi.transforms import make_transform
+from sph2mpi.scene.waves import SolitaryWave
+from sph2mpi.core.transforms import make_transform
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 
@@ -202,8 +202,8 @@ def test_half_cell_pressure_is_the_hydrostatic_pressure_of_every_column_top(tran
     full columns (= half_cell's rho g dx / (2 alpha)) and in the one- and two-row columns of a
     shore (where half_cell's is not)."""
     from types import SimpleNamespace
-    from sph2mpi.isph import surface_pressure
-    from sph2mpi.scene import Region, build_scene
+    from sph2mpi.isph.step import surface_pressure
+    from sph2mpi.scene.layout import Region, build_scene
     dx, level = 0.02, 0.2
     P = build_scene(transform, 0.0, 1.0, 0.4, dx, 3, [Region(0.0, 1.0, level, (0.0, 0.0))])
     f = P.kind == 0

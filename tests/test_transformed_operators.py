@@ -18,8 +18,8 @@ Rates, measured and asserted (dx_hat = 1 cm -> 1.25 mm, three halvings):
 import numpy as np
 import pytest
 
-from sph2mpi import operators as op
-from sph2mpi.transforms import make_transform
+from sph2mpi.core import operators as op
+from sph2mpi.core.transforms import make_transform
 
 from lattice import interior, jittered_lattice, stencil
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from sph2mpi.bottoms import Cosine, Flat, PiecewiseLinear
-from sph2mpi.transforms import (TRANSFORMS, BottomFitted, BottomFittedEllipsoidal, Ellipsoidal,
+from sph2mpi.core.bottoms import Cosine, Flat, PiecewiseLinear
+from sph2mpi.core.transforms import (TRANSFORMS, BottomFitted, BottomFittedEllipsoidal, Ellipsoidal,
                                 Identity, Sigma, Transform, make_transform)
 
 COS = Cosine(R=0.05, Lx=0.5)

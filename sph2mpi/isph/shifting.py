@@ -19,7 +19,7 @@ Optionally the velocity is carried to the shifted position by a first-order Tayl
 import numpy as np
 from numba import njit
 
-from .kernels import w_dwdr
+from sph2mpi.core.kernels import w_dwdr
 
 _COS30 = np.cos(np.pi / 6.0)
 

@@ -193,7 +193,7 @@ class SlabDecomposition:
         """Owned particles + ghosts within the ghost width of each edge (collective).
 
         Returns ``(particles_with_ghosts, Halo)``."""
-        from .particles import Particles
+        from sph2mpi.core.particles import Particles
         n = P.n_owned
         if self.size == 1:
             return P, Halo(self, n, n, [], [], 0, n)
@@ -304,6 +304,6 @@ def _pack(P):
 
 
 def _unpack(a):
-    from .particles import Particles
+    from sph2mpi.core.particles import Particles
     return Particles(a[:, 0:2].copy(), a[:, 2:4].copy(), a[:, 4].copy(),
                      a[:, 6].astype(np.int8), a[:, 7].astype(np.int64), a[:, 5].copy())

@@ -14,39 +14,23 @@ from time import perf_counter
 import numpy as np
 import scipy.sparse as sp
 
-from . import ppe, schemes
-from .ds import ds_velocity
-from .kernels import Kernel
-from .neighbors import build_neighbors
-from .operators import Stencil, indicators, interpolation, surface_scan
-from .ops import ops_shift, surface_normals, taylor_velocity
-from .particles import FLUID
-from .ppe import sort_rows
+from sph2mpi.isph import schemes
+from sph2mpi.parallel import pressure_solver as ppe
+from sph2mpi.isph.stabilisation import ds_velocity
+from sph2mpi.core.kernels import Kernel
+from sph2mpi.core.neighbours import build_neighbors
+from sph2mpi.core.operators import Stencil, indicators, interpolation, surface_scan
+from sph2mpi.isph.shifting import ops_shift, surface_normals, taylor_velocity
+from sph2mpi.core.particles import FLUID
+from sph2mpi.isph.boundaries import shepard as _shepard, wall_normal_mirror
+from sph2mpi.isph.free_surface import surface_pressure
+from sph2mpi.parallel.pressure_solver import sort_rows
 
 
 class UnstableRun(RuntimeError):
     """The run went unstable; the message says where (particle, position) and when (step, time)."""
 
 
-def surface_pressure(c, x, vol_hat, mode="half_cell"):
-    """Dirichlet value of a free-surface particle (METHOD.md §6.2, §6.3), the hydrostatic pressure
-    at the depth below the surface where the column-fitted layout puts the top particle:
-
-    * ``half_cell``: ``p_i = rho0 g dx / (2 alpha(x_i))``, half a real lattice cell;
-    * ``half_particle``: ``p_i = rho0 g (V_i / dx) / 2`` with ``V_i = V_hat_i / alpha(x_i)`` the
-      particle's real volume (METHOD.md §3.4), half its own real height. On a full lattice
-      (``V_hat = dx^2``) the two agree; in the one- and two-row columns of a shore only this one is
-      the top particle's depth. With constant particle mass ``V_i`` is the particle's own, so a
-      surface particle that moved to where alpha differs keeps the value of its original cell.
-
-    With ``p = 0`` (``zero``, the seed's condition) the pressure surface sits that depth below the
-    water surface; under an x-dependent alpha (sigma, METHOD.md §8) the depth varies along x, the
-    pressure surface tilts and drives a current (0.023 m/s after 1 s in
-    cases/sigma_lake_at_rest.yaml)."""
-    alpha = np.broadcast_to(c.transform.alpha(x), np.shape(x))
-    if mode == "half_particle":
-        return c.rho * c.gravity * (vol_hat / alpha) / (2.0 * c.dx)
-    return c.rho * c.gravity * c.dx / (2.0 * alpha)
 
 
 @dataclass(frozen=True)
@@ -169,7 +153,7 @@ class ISPH:
         """Advance the owned rows of ``P`` by ``dt`` in place; returns a :class:`StepInfo`.
 
         ``P`` holds the owned particles followed by ghosts; ``halo`` (a
-        :class:`~sph2mpi.parallel.Halo`) refreshes ghost values from their owners and gives the
+        :class:`~sph2mpi.parallel.slabs.Halo`) refreshes ghost values from their owners and gives the
         global PPE row of every particle. Without it the step is serial (no ghosts).
         """
         c = self.cfg
@@ -294,7 +278,7 @@ class ISPH:
     # ------------------------------------------------------------------------------------------
     def _shift(self, P, fluid, dt, surface, splash, halo):
         """OPS at the new positions (new neighbour search), analysis space (METHOD.md §7.1)."""
-        from .operators import gradient1
+        from sph2mpi.core.operators import gradient1
         c = self.cfg
         T = c.transform
         n = P.n_owned
@@ -407,20 +391,6 @@ class _SerialHalo:
         return message
 
 
-def wall_normal_mirror(T, x, z, pos_hat, v_wall, walls, x_min, x_max):
-    """Velocity added to the dummies' copied ``v*`` by ``domain.wall_source: impermeable``: minus
-    twice the wall-normal component of the Shepard-copied flow velocity ``v_wall`` (METHOD.md §5
-    step 6 with the normal part of ``v^N`` mirrored; §3.3 ``v_hat = (u, s u + alpha w)``).
-
-    The normal is that of the analysis wall the dummy lies behind: ``u_hat`` for ``x < x_min`` or
-    ``x > x_max`` (side columns), ``w_hat`` for ``z_hat < 0`` (bed rows), both in the corners.
-    Returns real components ``(n, 2)``; zero on rows not in ``walls``.
-    """
-    uh, wh = T.velocity_to_analysis(x, z, v_wall[:, 0], v_wall[:, 1])
-    side = walls & ((pos_hat[:, 0] < x_min) | (pos_hat[:, 0] > x_max))
-    bed = walls & (pos_hat[:, 1] < 0.0)
-    du, dw = T.velocity_to_real(x, z, np.where(side, -2.0 * uh, 0.0), np.where(bed, -2.0 * wh, 0.0))
-    return np.column_stack((du, dw))
 
 
 def _extend(a, n):
@@ -430,16 +400,6 @@ def _extend(a, n):
     return out
 
 
-def _shepard(interp, fluid_cols, wall_rows):
-    """Shepard weights ``w_wf = V_f w_wf / sum_f V_f w_wf`` of wall rows over fluid columns
-    (METHOD.md §5 step 3; volume-weighted), zero rows for fluid rows; same CSR pattern."""
-    data = np.where(fluid_cols[interp.indices], interp.data, 0.0)
-    m = sp.csr_matrix((data, interp.indices, interp.indptr), shape=interp.shape)
-    rowsum = np.asarray(m.sum(axis=1)).ravel()
-    scale = np.where(wall_rows & (rowsum > 0), 1.0 / np.where(rowsum > 0, rowsum, 1.0), 0.0)
-    row = np.repeat(np.arange(interp.shape[0]), np.diff(interp.indptr))
-    m.data = data * scale[row]
-    return m
 
 
 def _fmt(a):

@@ -27,14 +27,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .particles import FLUID, WALL, Particles
+from sph2mpi.core.particles import FLUID, WALL, Particles
 
 
 @dataclass(frozen=True)
 class Region:
     """Water from the bed up to the real level ``level`` for ``x0 <= x < x1``, initial velocity;
     ``wave`` (optional) adds its ``eta(x)`` to the level and its ``velocity(x, z)`` to the
-    particles' (e.g. a :class:`sph2mpi.waves.SolitaryWave` bound to the bed). ``rows``: how the
+    particles' (e.g. a :class:`sph2mpi.scene.waves.SolitaryWave` bound to the bed). ``rows``: how the
     columns under the wave are laid (:func:`_region_columns`): ``"displaced"`` (the default) the
     still water's particles moved by the wave's long-wave displacement (:func:`_displaced`),
     ``"fill"`` rows of ``dx`` up to the wave's surface, ``"still"`` the still water's row count

@@ -1,6 +1,6 @@
 """Bottom profiles ``h(x)``: the real bed elevation in metres, with its first and second derivatives.
 
-The vertical coordinate transforms (:mod:`sph2mpi.transforms`) use the bed through ``beta = -alpha h``
+The vertical coordinate transforms (:mod:`sph2mpi.core.transforms`) use the bed through ``beta = -alpha h``
 (METHOD.md §3.5) or ``D = eta0 - h`` (METHOD.md §8). ``h'`` enters ``s = alpha' z + beta'`` (eq. 17) and
 ``h''`` enters the first entry ``c0 = alpha'' z + beta''`` of ``c_trans`` (eq. 20). All of ``h, h', h''``
 must therefore be finite everywhere the fluid lives. That is why the piecewise-linear sill of METHOD.md §9.3
@@ -34,7 +34,7 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------------------------------
-# small validation helpers (also used by sph2mpi.transforms)
+# small validation helpers (also used by sph2mpi.core.transforms)
 
 def _real(name: str, value: Any, *, positive: bool = False) -> float:
     """Return ``float(value)`` or raise ``ValueError`` naming the parameter ``name``."""

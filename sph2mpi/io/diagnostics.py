@@ -3,7 +3,7 @@
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .particles import FLUID
+from sph2mpi.core.particles import FLUID
 
 
 def hydrostatic_error(P, transform, rho, gravity, level, dx):

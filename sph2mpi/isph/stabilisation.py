@@ -50,3 +50,9 @@ def _ds_rows(indptr, indices, pos, mass, movable, d_ds, dt, out):
             az -= f * rz
         out[i, 0] = ax
         out[i, 1] = az
+
+
+#: what XSPH smooths (METHOD.md §7.3): the stored velocity, or only the advection velocity
+XSPH_TARGETS = ("velocity", "advection")
+#: what the dummies contribute to XSPH: nothing, or the mirrored (no-slip) fluid velocity
+XSPH_WALLS = ("none", "mirror")

@@ -25,7 +25,7 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from .bottoms import Bottom, _check_params, _lookup, _real, make_bottom
+from sph2mpi.core.bottoms import Bottom, _check_params, _lookup, _real, make_bottom
 
 __all__ = [
     "Transform",
@@ -45,7 +45,7 @@ def _arr(x: Any) -> np.ndarray:
 
 def _check_bottom(bottom: Any) -> Bottom:
     if not isinstance(bottom, Bottom):
-        raise ValueError(f"bottom must be a sph2mpi.bottoms.Bottom instance, got {bottom!r}")
+        raise ValueError(f"bottom must be a sph2mpi.core.bottoms.Bottom instance, got {bottom!r}")
     return bottom
 
 
@@ -376,7 +376,7 @@ class BottomFitted(Transform):
         self.validate()
 
     def validate(self) -> None:
-        """Require a :class:`~sph2mpi.bottoms.Bottom`."""
+        """Require a :class:`~sph2mpi.core.bottoms.Bottom`."""
         _check_bottom(self.bottom)
 
     def alpha(self, x):
@@ -421,7 +421,7 @@ class BottomFittedEllipsoidal(Transform):
     Raises
     ------
     ValueError
-        If ``alpha <= 0`` / non-finite, or ``bottom`` is not a :class:`~sph2mpi.bottoms.Bottom`.
+        If ``alpha <= 0`` / non-finite, or ``bottom`` is not a :class:`~sph2mpi.core.bottoms.Bottom`.
     """
 
     alpha0: float
@@ -434,7 +434,7 @@ class BottomFittedEllipsoidal(Transform):
         self.validate()
 
     def validate(self) -> None:
-        """Require ``alpha > 0`` (METHOD.md eq. 16) and a :class:`~sph2mpi.bottoms.Bottom`."""
+        """Require ``alpha > 0`` (METHOD.md eq. 16) and a :class:`~sph2mpi.core.bottoms.Bottom`."""
         object.__setattr__(self, "alpha0", _real("alpha", self.alpha0, positive=True))
         _check_bottom(self.bottom)
 
@@ -614,7 +614,7 @@ def make_transform(kind: str, bottom: Bottom | Mapping[str, Any] | None = None, 
         ``"sigma"``.
     bottom : Bottom or mapping, optional
         Bed profile. Required by the bottom-fitted and sigma kinds, refused by the others. A mapping
-        ``{"kind": ..., **params}`` is passed to :func:`sph2mpi.bottoms.make_bottom`.
+        ``{"kind": ..., **params}`` is passed to :func:`sph2mpi.core.bottoms.make_bottom`.
     **params
         Constructor parameters: ``alpha`` for the ellipsoidal kinds (or ``H_hat`` and ``H``, giving
         ``alpha = H_hat/H``); ``eta0, H_hat, D_min`` for ``"sigma"``.
@@ -631,14 +631,14 @@ def make_transform(kind: str, bottom: Bottom | Mapping[str, Any] | None = None, 
 
     Examples
     --------
-    >>> from sph2mpi.bottoms import Cosine
+    >>> from sph2mpi.core.bottoms import Cosine
     >>> t = make_transform("bottom_fitted_ellipsoidal", bottom=Cosine(R=0.05, Lx=0.5), alpha=2.0)
     """
     cls = _lookup(TRANSFORMS, kind, "transform")
     what = f"transform {kind!r}"
     if cls.needs_bottom:
         if bottom is None:
-            raise ValueError(f"{what} needs a bottom: pass bottom=<sph2mpi.bottoms.Bottom> or "
+            raise ValueError(f"{what} needs a bottom: pass bottom=<sph2mpi.core.bottoms.Bottom> or "
                              f"bottom={{'kind': ..., ...}}")
         if isinstance(bottom, Mapping):
             bparams = dict(bottom)

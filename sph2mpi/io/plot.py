@@ -1,4 +1,4 @@
-"""Quick-look pictures of a run: ``python -m sph2mpi.plot RUN.h5 [--out PNG] [--frame K] [--gauges]``.
+"""Quick-look pictures of a run: ``python -m sph2mpi.io.plot RUN.h5 [--out PNG] [--frame K] [--gauges]``.
 
 Matplotlib draws through its Agg canvas, chosen inside each function (never at import), so no
 display is needed and the caller's pyplot backend is left alone.
@@ -10,11 +10,11 @@ import sys
 import numpy as np
 import yaml
 
-from .output import read_frames, read_gauges
+from sph2mpi.io.frames import read_frames, read_gauges
 
 __all__ = ["plot_pressure", "plot_gauges", "main"]
 
-USAGE = "usage: python -m sph2mpi.plot RUN.h5 [--out PNG] [--frame K] [--gauges]"
+USAGE = "usage: python -m sph2mpi.io.plot RUN.h5 [--out PNG] [--frame K] [--gauges]"
 
 
 def _case_name(h5_path):
@@ -113,7 +113,7 @@ def plot_gauges(h5_path, png_path):
     t = g.pop("time")
     if not g or t.size == 0:
         why = "no gauges" if not g else "no gauge samples"
-        print(f"sph2mpi.plot: {os.fspath(h5_path)} has {why}; no gauge plot written", file=sys.stderr)
+        print(f"sph2mpi.io.plot: {os.fspath(h5_path)} has {why}; no gauge plot written", file=sys.stderr)
         return None
     fig = _figure((8.0, 4.0))
     ax = fig.add_subplot()
@@ -134,7 +134,7 @@ def plot_gauges(h5_path, png_path):
 def main(argv=None):
     """Command line entry; returns the exit code (0 done, 2 bad arguments or unreadable run)."""
     import argparse
-    ap = argparse.ArgumentParser(prog="python -m sph2mpi.plot", usage=USAGE[7:],
+    ap = argparse.ArgumentParser(prog="python -m sph2mpi.io.plot", usage=USAGE[7:],
                                  description="Plot the pressure of one frame, or the gauges, of a run.")
     ap.add_argument("run", help="the run file <name>.h5")
     ap.add_argument("--out", help="PNG to write (default: pressure.png / gauges.png beside RUN.h5)")
@@ -146,7 +146,7 @@ def main(argv=None):
     try:
         done = plot_gauges(args.run, out) if args.gauges else plot_pressure(args.run, out, args.frame)
     except (OSError, KeyError, IndexError) as exc:
-        print(f"sph2mpi.plot: error: {exc}", file=sys.stderr)
+        print(f"sph2mpi.io.plot: error: {exc}", file=sys.stderr)
         return 2
     if done:
         print(f"wrote {done}")

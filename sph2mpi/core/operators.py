@@ -3,7 +3,7 @@
 Every operator is linear in the field it acts on, so it is built once per step as a
 ``scipy.sparse.csr_matrix`` with one row per owned particle and one column per owned + ghost
 particle; applying it is one mat-vec (``D @ phi``). All matrices of one step share the sparsity
-pattern of the :class:`~sph2mpi.neighbors.NeighborList` (self entry included), so their ``indptr``
+pattern of the :class:`~sph2mpi.core.neighbours.NeighborList` (self entry included), so their ``indptr``
 and ``indices`` arrays are shared and the row weights are written straight into ``data`` by one
 numba-compiled loop over the CSR neighbour list per operator.
 
@@ -40,8 +40,8 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from .kernels import Kernel, w_dwdr
-from .neighbors import NeighborList
+from sph2mpi.core.kernels import Kernel, w_dwdr
+from sph2mpi.core.neighbours import NeighborList
 
 GRAD1_DET_MIN = 0.1
 GRAD1_MIN_NEIGHBORS = 6

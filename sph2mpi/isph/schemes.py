@@ -8,7 +8,7 @@ scheme           Laplacian (viscosity and PPE)              pressure gradient   
 ===============  =========================================  ==================  ================
 
 The choice changes only which operators are built. All of them are analysis-space matrices
-(:mod:`sph2mpi.operators`) turned into real-space ones with the transform (METHOD.md §3):
+(:mod:`sph2mpi.core.operators`) turned into real-space ones with the transform (METHOD.md §3):
 
 * Laplacian row weights ``K_ij = t_i . c_ij + c0_i V_j (L grad w_ij)_z`` with
   ``t_i = [1, alpha_i^2 + s_i^2, 2 s_i]`` acting on ``[phi_XX, phi_ZZ, phi_XZ]`` (eqs. 19-21;
@@ -28,9 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import operators as op
+from sph2mpi.core import operators as op
 
 SCHEMES = ("proposed", "conventional")
+#: where the Taylor moments of the corrected operators are taken (analysis or real positions)
+MOMENTS = ("analysis", "real")
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,7 +71,7 @@ def build(scheme, st, transform, x, z, splash=None):
     Parameters
     ----------
     scheme : ``"proposed"`` or ``"conventional"``.
-    st : analysis-space :class:`~sph2mpi.operators.Stencil`.
+    st : analysis-space :class:`~sph2mpi.core.operators.Stencil`.
     transform : the vertical transform.
     x, z : real coordinates of the owned rows (for ``s``, ``c0``, ``alpha``).
     splash : optional bool mask of owned rows that must not use corrected operators

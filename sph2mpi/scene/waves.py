@@ -16,12 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: ``fluid[i].wave.kind``: no wave, or :class:`SolitaryWave`
+WAVES = ("none", "solitary")
+
 
 @dataclass(frozen=True)
 class SolitaryWave:
     """First-order solitary wave of height ``H`` on still depth ``d``, crest at ``x0`` at t = 0,
     moving towards ``+x`` (``direction = 1``) or ``-x`` (``-1``) over the bed ``bottom`` (a
-    :class:`sph2mpi.bottoms.Bottom`); see the module docstring."""
+    :class:`sph2mpi.core.bottoms.Bottom`); see the module docstring."""
 
     H: float
     d: float

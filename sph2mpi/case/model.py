@@ -16,7 +16,7 @@ Every problem raises :class:`CaseError` with a one-line message
 The validator is generic. Each dataclass field carries a small spec (``_Real``, ``_Int``, ``_Str``, ...)
 in its metadata, and :class:`_Node` walks the fields. Checks that involve several keys live in the
 ``_check`` methods. The names of kernels, transforms and bottoms resolve through the registries of
-:mod:`sph2mpi.kernels`, :mod:`sph2mpi.transforms` and :mod:`sph2mpi.bottoms`.
+:mod:`sph2mpi.core.kernels`, :mod:`sph2mpi.core.transforms` and :mod:`sph2mpi.core.bottoms`.
 """
 
 from __future__ import annotations
@@ -36,10 +36,10 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from .bottoms import BOTTOMS, Bottom, make_bottom
-from .kernels import KERNELS
-from .scene import ROW_LAYOUTS
-from .transforms import TRANSFORMS, Transform, make_transform
+from sph2mpi.core.bottoms import BOTTOMS, Bottom, make_bottom
+from sph2mpi.core.kernels import KERNELS
+from sph2mpi.scene.layout import ROW_LAYOUTS
+from sph2mpi.core.transforms import TRANSFORMS, Transform, make_transform
 
 __all__ = [
     "CaseError", "DEFAULT_CASE_TEXT", "load_yaml", "parse_case", "Case", "Domain", "Resolution",
@@ -47,15 +47,14 @@ __all__ = [
     "XSPH", "Time", "Output", "Gauge", "Probe", "SCHEMES", "WALL_SOURCES", "OUTPUT_FIELDS",
 ]
 
-#: the operator sets of METHOD.md §2.6 (seed Table 1)
-SCHEMES = ("proposed", "conventional")
-#: the wall dummies' velocity in the PPE source (METHOD.md §5 step 6; sph2mpi/default_case.yaml)
-WALL_SOURCES = ("copy", "impermeable")
-MOMENTS = ("analysis", "real")
-PARTICLE_MASS = ("constant", "analysis_volume")
-#: particle fields an output frame may hold
-OUTPUT_FIELDS = ("position", "velocity", "pressure", "kind", "id", "volume", "free_surface",
-                 "analysis_position")
+from sph2mpi.io.diagnostics import GAUGE_ESTIMATORS
+from sph2mpi.io.fields import OUTPUT_FIELDS
+from sph2mpi.isph.advection import PARTICLE_MASSES as PARTICLE_MASS
+from sph2mpi.isph.boundaries import WALL_SOURCES
+from sph2mpi.isph.free_surface import SURFACE_PRESSURES
+from sph2mpi.isph.schemes import MOMENTS, SCHEMES
+from sph2mpi.isph.stabilisation import XSPH_TARGETS, XSPH_WALLS
+from sph2mpi.scene.waves import WAVES
 
 
 # --------------------------------------------------------------------------------------------------
@@ -381,7 +380,7 @@ def _dump_param(value: Any) -> Any:
 
 
 def _translate(exc: ValueError, path: str, names) -> CaseError:
-    """Turn a ValueError of sph2mpi.bottoms/transforms into a CaseError naming the parameter's key path.
+    """Turn a ValueError of sph2mpi.core.bottoms/transforms into a CaseError naming the parameter's key path.
 
     Their messages read ``"<param> must be > 0, got -1.0"`` or ``"... parameter(s) '<param>' ..."``.
     """
@@ -409,7 +408,7 @@ def _split_kind(raw: Any, path: str, registry: Mapping, what: str, keys: tuple):
 
 @dataclass(frozen=True)
 class BottomSpec(_Node):
-    """Bed profile ``h(x)`` [m, real z]: a kind of :data:`sph2mpi.bottoms.BOTTOMS` and its parameters."""
+    """Bed profile ``h(x)`` [m, real z]: a kind of :data:`sph2mpi.core.bottoms.BOTTOMS` and its parameters."""
 
     kind: str = "flat"
     params: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({"z0": 0.0}))
@@ -433,7 +432,7 @@ class BottomSpec(_Node):
         return self.kind == "flat" and self.params.get("z0", 0.0) == 0.0
 
     def build(self) -> Bottom:
-        """The :class:`sph2mpi.bottoms.Bottom` (``make_bottom(kind, **params)``)."""
+        """The :class:`sph2mpi.core.bottoms.Bottom` (``make_bottom(kind, **params)``)."""
         return make_bottom(self.kind, **self.params)
 
 
@@ -444,7 +443,7 @@ class TransformSpec(_Node):
     Attributes
     ----------
     kind : str
-        A key of :data:`sph2mpi.transforms.TRANSFORMS`.
+        A key of :data:`sph2mpi.core.transforms.TRANSFORMS`.
     params : Mapping[str, float]
         Its numeric parameters, read-only (``alpha``, or ``H_hat`` and ``H``; ``eta0, H_hat, D_min``
         for sigma). In YAML they sit directly under ``transform:``.
@@ -482,16 +481,16 @@ class TransformSpec(_Node):
         return self.bottom.build()
 
     def build(self) -> Transform:
-        """The :class:`sph2mpi.transforms.Transform` (the bed is passed only if the kind uses one)."""
+        """The :class:`sph2mpi.core.transforms.Transform` (the bed is passed only if the kind uses one)."""
         bottom = self.build_bottom() if TRANSFORMS[self.kind].needs_bottom else None
         return make_transform(self.kind, bottom=bottom, **self.params)
 
 
 @dataclass(frozen=True)
 class Wave(_Node):
-    """An initial wave over a fluid region (:mod:`sph2mpi.waves`): ``kind: none`` or
+    """An initial wave over a fluid region (:mod:`sph2mpi.scene.waves`): ``kind: none`` or
     ``solitary`` with crest ``height`` [m] above the level at ``x0`` [m], moving to ``direction``
-    +1 (towards +x) or -1. ``rows``: how the columns under the wave are laid (:mod:`sph2mpi.scene`):
+    +1 (towards +x) or -1. ``rows``: how the columns under the wave are laid (:mod:`sph2mpi.scene.layout`):
     ``displaced`` (the default) the still water's particles moved by the wave's long-wave
     displacement (every particle keeps its still-water volume; behind the passed wave they stand
     on the still lattice again), ``fill`` rows of the analysis spacing up to the wave's surface (a
@@ -500,7 +499,7 @@ class Wave(_Node):
     lowers the solitary wave's gauge error against ``fill`` on uniform and sigma particles.
     """
 
-    kind: str = _f("none", _Str(("none", "solitary"), what="wave"))
+    kind: str = _f("none", _Str(WAVES, what="wave"))
     height: float | None = _f(None, _Real(gt=0, optional=True))
     x0: float | None = _f(None, _Real(optional=True))
     direction: int = _f(1, _Int(ge=-1, le=1))
@@ -548,7 +547,7 @@ class FreeSurface(_Node):
     splash: float = _f(0.4, _Real(ge=0))
     min_neighbors: int = _f(8, _Int(ge=0))
     scan: bool = _f(False, _Bool())
-    pressure: str = _f("zero", _Str(("zero", "half_cell", "half_particle"),
+    pressure: str = _f("zero", _Str(SURFACE_PRESSURES,
                                           what="free-surface pressure"))
 
     def _check(self, path):
@@ -583,8 +582,8 @@ class XSPH(_Node):
 
     enabled: bool = _f(False, _Bool())
     epsilon: float = _f(0.05, _Real(ge=0, le=0.5))
-    target: str = _f("velocity", _Str(("velocity", "advection"), what="XSPH target"))
-    walls: str = _f("none", _Str(("none", "mirror"), what="XSPH walls"))
+    target: str = _f("velocity", _Str(XSPH_TARGETS, what="XSPH target"))
+    walls: str = _f("none", _Str(XSPH_WALLS, what="XSPH walls"))
 
 
 @dataclass(frozen=True)
@@ -645,7 +644,7 @@ class Output(_Node):
     gauges: tuple[Gauge, ...] = _f((), _Items(Gauge))
     probes: tuple[Probe, ...] = _f((), _Items(Probe))
     gauge_interval: float | None = _f(None, _Real(gt=0, optional=True))
-    gauge_estimator: str = _f("highest", _Str(("highest", "column", "fill", "volume"), what="gauge estimator"))
+    gauge_estimator: str = _f("highest", _Str(GAUGE_ESTIMATORS, what="gauge estimator"))
     progress_interval: float = _f(1.0, _Real(ge=0))
 
     def _check(self, path):
@@ -684,7 +683,7 @@ class Case(_Node):
         ``"proposed"`` or ``"conventional"`` (METHOD.md §2.6).
     moments : str
         ``"analysis"`` (the seed's) or ``"real"``: where the corrected operators take their
-        Taylor moments (:mod:`sph2mpi.schemes`).
+        Taylor moments (:mod:`sph2mpi.isph.schemes`).
     solver : Mapping[str, str]
         PETSc options of the pressure solve, flattened (``pc_hypre_boomeramg_strong_threshold``), read-only.
     source : str

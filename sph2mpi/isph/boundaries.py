@@ -1,0 +1,38 @@
+"""Wall dummies (METHOD.md §5 steps 3-8, §6.1): Shepard copies of the fluid onto the dummy rows.
+
+``domain.wall_source`` takes one of :data:`WALL_SOURCES`.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+
+#: the dummies' velocity in the PPE source: the Shepard copy of ``v*`` (METHOD.md §5 step 6), or
+#: that copy with the wall-normal part of ``v^N`` mirrored (:func:`wall_normal_mirror`)
+WALL_SOURCES = ("copy", "impermeable")
+
+def wall_normal_mirror(T, x, z, pos_hat, v_wall, walls, x_min, x_max):
+    """Velocity added to the dummies' copied ``v*`` by ``domain.wall_source: impermeable``: minus
+    twice the wall-normal component of the Shepard-copied flow velocity ``v_wall`` (METHOD.md §5
+    step 6 with the normal part of ``v^N`` mirrored; §3.3 ``v_hat = (u, s u + alpha w)``).
+
+    The normal is that of the analysis wall the dummy lies behind: ``u_hat`` for ``x < x_min`` or
+    ``x > x_max`` (side columns), ``w_hat`` for ``z_hat < 0`` (bed rows), both in the corners.
+    Returns real components ``(n, 2)``; zero on rows not in ``walls``.
+    """
+    uh, wh = T.velocity_to_analysis(x, z, v_wall[:, 0], v_wall[:, 1])
+    side = walls & ((pos_hat[:, 0] < x_min) | (pos_hat[:, 0] > x_max))
+    bed = walls & (pos_hat[:, 1] < 0.0)
+    du, dw = T.velocity_to_real(x, z, np.where(side, -2.0 * uh, 0.0), np.where(bed, -2.0 * wh, 0.0))
+    return np.column_stack((du, dw))
+
+
+def shepard(interp, fluid_cols, wall_rows):
+    """Shepard weights ``w_wf = V_f w_wf / sum_f V_f w_wf`` of wall rows over fluid columns
+    (METHOD.md §5 step 3; volume-weighted), zero rows for fluid rows; same CSR pattern."""
+    data = np.where(fluid_cols[interp.indices], interp.data, 0.0)
+    m = sp.csr_matrix((data, interp.indices, interp.indptr), shape=interp.shape)
+    rowsum = np.asarray(m.sum(axis=1)).ravel()
+    scale = np.where(wall_rows & (rowsum > 0), 1.0 / np.where(rowsum > 0, rowsum, 1.0), 0.0)
+    row = np.repeat(np.arange(interp.shape[0]), np.diff(interp.indptr))
+    m.data = data * scale[row]
+    return m
