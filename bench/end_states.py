@@ -1,4 +1,4 @@
-"""End states of four short runs, saved or compared: the before/after check of a refactoring.
+"""End states of six short runs, saved or compared: the before/after check of a refactoring.
 
     ./run bench end_states save DIR       run them and write DIR/<run>.npz
     ./run bench end_states compare DIR    run them again and print the largest relative difference
@@ -9,6 +9,8 @@ The runs (each through the command line, as a user runs it):
 * ``tank``     cases/hydrostatic_tank.yaml, 200 steps, 1 rank
 * ``dambreak`` cases/dambreak_lobovsky.yaml --quick, 2 ranks
 * ``lake``     cases/sigma_lake_at_rest.yaml --quick, 1 rank
+* ``solitary`` cases/sigma_solitary_wave.yaml --quick, 2 ranks
+* ``switches`` cases/hydrostatic_cosine_bottom.yaml, 60 steps, with the switches the others leave off
 * ``restart``  the dambreak run to t = 0.01 s, then ``--restart`` from its last frame to its end
 
 ``compare`` exits 1 when any difference exceeds ``--tol`` (default 0: bit for bit).
@@ -32,6 +34,15 @@ RUNS = {
     "tank": (1, ["cases/hydrostatic_tank.yaml", "--steps", "200"]),
     "dambreak": (2, ["cases/dambreak_lobovsky.yaml", "--quick"]),
     "lake": (1, ["cases/sigma_lake_at_rest.yaml", "--quick"]),
+    # impermeable walls, half-cell surface pressure, XSPH on the advection velocity, 2 ranks
+    "solitary": (2, ["cases/sigma_solitary_wave.yaml", "--quick"]),
+    # the remaining switches: cone scan, real moments off, OPS velocity correction, half-particle
+    # surface pressure, analysis-volume mass, conventional scheme, adaptive time step
+    "switches": (1, ["cases/hydrostatic_cosine_bottom.yaml", "--steps", "60",
+                     "--set", "free_surface.pressure=half_particle", "--set", "moments=analysis",
+                     "--set", "stabilisation.ops.velocity_correction=true",
+                     "--set", "particle_mass=analysis_volume", "--set", "scheme=conventional",
+                     "--set", "time.fixed_dt=false"]),
 }
 
 

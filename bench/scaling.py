@@ -28,6 +28,7 @@ def worker(dx, H, steps):
     petsc4py.init([sys.argv[0]])
     from mpi4py import MPI
     from step import dam_break
+    from sph2mpi.parallel import profiling
     from sph2mpi.runtime import tune_malloc
     from sph2mpi.simulation import load_case
     tune_malloc()
@@ -36,18 +37,14 @@ def worker(dx, H, steps):
     sim = load_case(dam_break(dx, H, tmp), comm=comm)
     for _ in range(3):
         sim.step()
-    s = sim.stepper
-    for d in (s.timings, s.solver.timings, sim.dec.timings):
-        for k in d:
-            d[k] = 0.0
+    profiling.reset()
     comm.Barrier()
     t0 = time.perf_counter()
     its = [sim.step().ksp_iterations for _ in range(steps)]
     comm.Barrier()
     wall = (time.perf_counter() - t0) / steps
-    ph = {**s.timings, **s.solver.timings, **sim.dec.timings}
-    ph = {k: v / steps for k, v in ph.items()}
-    ph["step (rest)"] -= ph["exchange"]            # refreshes happen inside the step
+    ph = {k: v / steps for k, v in profiling.seconds().items()}   # own time of each phase
+    ph["step (rest)"] = wall - sum(ph.values())
     ph = comm.gather(ph)
     if comm.rank == 0:
         worst = {k: max(p[k] for p in ph) for k in ph[0]}

@@ -5,9 +5,11 @@
 Scene: a dam break (water column H x 2H in a tank 5H wide, released at rest), proposed scheme,
 OPS + DS + XSPH on, gamma = 0.01, PPE solved by GMRES + BoomerAMG to rtol 1e-6 (the issue's
 reference setting). After 3 warm-up steps (numba is cached, PETSc/hypre set up once),
-``--steps`` steps are timed; phases: neighbours, operators (indicators, eq. 10, SPH(2), Shepard),
-PPE assembly (PETSc AIJ from CSR), KSP setup (BoomerAMG hierarchy), KSP solve, the rest of the
-step (predictor, correction, DS, XSPH, OPS with its own neighbour search, checks).
+``--steps`` steps are timed; phases are those of ``ISPH.step`` (sph2mpi.parallel.profiling, each
+phase's own time): neighbours, free surface, operators (eq. 10, SPH(2), Shepard), predictor,
+pressure (the PPE rows), PPE assembly (PETSc AIJ from CSR), KSP setup (BoomerAMG hierarchy), KSP
+solve, correction, DS, XSPH, advection (with OPS and its own neighbour search), checks, and the
+rest (migration, halo, time step: outside the step's phases).
 """
 
 import argparse
@@ -38,23 +40,21 @@ def dam_break(dx, H, tmp):
 
 
 def run(dx, H, steps):
+    from sph2mpi.parallel import profiling
     from sph2mpi.simulation import load_case
     with tempfile.TemporaryDirectory() as tmp:
         sim = load_case(dam_break(dx, H, tmp))
         for _ in range(3):
             sim.step()
-        s = sim.stepper
-        for d in (s.timings, s.solver.timings):
-            for k in d:
-                d[k] = 0.0
+        profiling.reset()
         its = []
         t0 = time.perf_counter()
         for _ in range(steps):
             its.append(sim.step().ksp_iterations)
         wall = time.perf_counter() - t0
-        phases = {**s.timings, **s.solver.timings}
-        order = ["neighbours", "operators", "assembly", "KSP setup", "KSP solve", "step (rest)"]
-        return sim.particles.n, wall / steps, {k: phases[k] / steps for k in order}, np.mean(its)
+        out = {k: v / steps for k, v in profiling.seconds().items()}
+        out["rest"] = wall / steps - sum(out.values())
+        return sim.particles.n, wall / steps, out, np.mean(its)
 
 
 def main(argv=None):

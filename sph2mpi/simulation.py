@@ -17,12 +17,12 @@ import numpy as np
 
 from sph2mpi.io import diagnostics
 from sph2mpi.io.fields import RESTART_FIELDS
-from sph2mpi.parallel import pressure_solver as ppe
 from sph2mpi.case import Case, CaseError, parse_case
-from sph2mpi.isph.step import ISPH, StepConfig, UnstableRun
+from sph2mpi.isph.step import ISPH, UnstableRun
 from sph2mpi.core.kernels import get_kernel
 from sph2mpi.parallel.slabs import SlabDecomposition
 from sph2mpi.parallel.pressure_solver import PPEError, PressureSolver
+from sph2mpi.parallel.profiling import phase
 from sph2mpi.core.particles import FLUID, Particles
 from sph2mpi.scene.layout import Region, build_scene, column_weights
 from sph2mpi.scene.waves import SolitaryWave
@@ -85,23 +85,6 @@ class Simulation:
         except ValueError as exc:
             raise CaseError(f"domain/resolution: {exc}") from None
         self.n_global = self.dec.sum(self.particles.n)
-        st = case.stabilisation
-        fs = case.free_surface
-        tm = case.time
-        self.config = StepConfig(
-            transform=self.transform, kernel=self.kernel, dx=self.dx, h=self.h,
-            x_min=d.x_min, x_max=d.x_max, z_top=d.z_top, wall_layers=res.n_wall_layers,
-            wall_source=d.wall_source,
-            rho=case.physics.rho, nu=case.physics.nu, gravity=case.physics.gravity,
-            scheme=case.scheme, moments=case.moments, particle_mass=case.particle_mass,
-            fs_threshold=fs.threshold, fs_splash=fs.splash, fs_min_neighbors=fs.min_neighbors,
-            fs_scan=fs.scan, fs_pressure=fs.pressure, gamma=st.gamma,
-            ops=st.ops.enabled, ops_A=st.ops.A, ops_R=st.ops.R, ops_n=st.ops.n,
-            ops_max_shift=st.ops.max_shift, ops_velocity=st.ops.velocity_correction,
-            ds=st.ds.enabled, ds_d=st.ds.d_ds,
-            xsph=st.xsph.enabled, xsph_eps=st.xsph.epsilon,
-            xsph_target=st.xsph.target, xsph_walls=st.xsph.walls, cfl=tm.cfl, viscous=tm.viscous,
-            gravity_wave=tm.gravity_wave, dt_max=tm.dt_max, fixed_dt=tm.fixed_dt)
         self.t = 0.0
         self.step_no = 0
         self._schedule = None                   # (next frame, next gauge) times after a restart
@@ -118,7 +101,8 @@ class Simulation:
 
     def _ensure_stepper(self):
         if self.stepper is None:
-            self.stepper = ISPH(self.config, PressureSolver(dict(self.case.solver), self.dec.comm))
+            self.stepper = ISPH(self.case, PressureSolver(dict(self.case.solver), self.dec.comm),
+                                self.transform)
         return self.stepper
 
     def step(self, until=None):
@@ -383,14 +367,14 @@ class Simulation:
                 resumed = False
                 if fresh and write and self.t >= next_gauge - 1e-12 and (case.output.gauges or
                                                                          case.output.probes):
-                    with ppe.event("output"):
+                    with phase("output"):
                         values = self.gauge_values()
                         if writer is not None:
                             writer.write_gauges(self.t, values)
                     next_gauge = self.t if g_dt is None else next_gauge + g_dt
                 if fresh and write and self.t >= next_frame - 1e-12:
                     next_frame += out_dt
-                    with ppe.event("output"):
+                    with phase("output"):
                         self._sort_owned()
                         fields = self.fields()
                         if writer is not None:

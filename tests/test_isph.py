@@ -173,9 +173,10 @@ def test_ds_matches_pairwise_reference():
     ("x", -1.0, "escaped through a side wall at step 7, t = 0.125 s"),
 ])
 def test_stability_monitors_name_what_when_and_where(tmp_path, field, value, words):
-    """Each monitor of isph.ISPH._check stops the run with a message naming the monitor, the step,
+    """Each monitor of sph2mpi.isph.checks stops the run with a message naming the monitor, the step,
     the time, the particle and its position (METHOD.md; DEVELOPERS.md 'a run that goes unstable')."""
-    from sph2mpi.isph.step import UnstableRun, _SerialHalo
+    from sph2mpi.isph.step import UnstableRun
+    from sph2mpi.parallel.slabs import Halo
     sim = tank(tmp_path)
     sim.step()
     P = sim.particles
@@ -185,7 +186,7 @@ def test_stability_monitors_name_what_when_and_where(tmp_path, field, value, wor
     else:
         getattr(P, field)[i] = value
     with pytest.raises(UnstableRun, match=words) as err:
-        sim.stepper._check(P, P.kind == FLUID, 0.125, 7, _SerialHalo(P.n))
+        sim.stepper._check(P, P.kind == FLUID, 0.125, 7, Halo.serial(P.n))
     assert f"particle {P.gid[i]}" in str(err.value) and "x = (" in str(err.value)
 
 
@@ -193,7 +194,7 @@ def test_wall_normal_mirror_flips_the_analysis_normal_component():
     """``domain.wall_source: impermeable`` (METHOD.md §5 step 6, §3.3): at a bed dummy the added
     velocity turns the analysis velocity (u_hat, w_hat) into (u_hat, -w_hat), at a side dummy into
     (-u_hat, w_hat), at a corner dummy into (-u_hat, -w_hat); fluid rows get nothing."""
-    from sph2mpi.isph.step import wall_normal_mirror
+    from sph2mpi.isph.boundaries import wall_normal_mirror
     from sph2mpi.core.transforms import make_transform
     T = make_transform("sigma", bottom={"kind": "piecewise_linear", "points": [[0.2, 0.0], [0.8, 0.1]],
                                         "smooth_width": 0.05}, eta0=0.25, H_hat=0.25, D_min=0.02)

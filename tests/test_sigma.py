@@ -201,8 +201,7 @@ def test_half_cell_pressure_is_the_hydrostatic_pressure_of_every_column_top(tran
     """half_particle: rho g V / (2 dx), V = V_hat / alpha, the top particle's hydrostatic pressure in
     full columns (= half_cell's rho g dx / (2 alpha)) and in the one- and two-row columns of a
     shore (where half_cell's is not)."""
-    from types import SimpleNamespace
-    from sph2mpi.isph.step import surface_pressure
+    from sph2mpi.isph.free_surface import surface_pressure
     from sph2mpi.scene.layout import Region, build_scene
     dx, level = 0.02, 0.2
     P = build_scene(transform, 0.0, 1.0, 0.4, dx, 3, [Region(0.0, 1.0, level, (0.0, 0.0))])
@@ -215,11 +214,10 @@ def test_half_cell_pressure_is_the_hydrostatic_pressure_of_every_column_top(tran
         top[idx[np.argmax(z[idx])]] = True
     rows = np.bincount(cols)[cols[top]]
     assert {1, 2}.issubset(set(rows)) and rows.max() >= 5   # thin shore columns and full ones
-    c = SimpleNamespace(rho=1000.0, gravity=9.81, dx=dx, transform=transform)
-    p = surface_pressure(c, x[top], P.vol[f][top], "half_particle")
+    p = surface_pressure(transform, 1000.0, 9.81, dx, x[top], P.vol[f][top], "half_particle")
     np.testing.assert_allclose(p, 1000.0 * 9.81 * (level - z[top]), rtol=1e-12, atol=1e-9)
     full = rows > 2
-    half_cell = surface_pressure(c, x[top], P.vol[f][top], "half_cell")
+    half_cell = surface_pressure(transform, 1000.0, 9.81, dx, x[top], P.vol[f][top], "half_cell")
     np.testing.assert_allclose(p[full], half_cell[full], rtol=1e-12)
     thin = rows <= 2
     assert np.all(np.abs(half_cell[thin] - p[thin]) > 1e-3 * p[thin])

@@ -36,3 +36,50 @@ def shepard(interp, fluid_cols, wall_rows):
     row = np.repeat(np.arange(interp.shape[0]), np.diff(interp.indptr))
     m.data = data * scale[row]
     return m
+
+
+class Dummies:
+    """The wall/dummy rows of one step and their Shepard weights over the fluid (METHOD.md §5
+    steps 3, 6, 8): ``interp`` is the step's interpolation matrix ``V_j w_ij``."""
+
+    def __init__(self, interp, fluid):
+        n = interp.shape[0]
+        self.n = n
+        self.fluid = fluid                           # (n_total,) fluid columns
+        self.rows = ~fluid[:n]                       # (n_owned,) dummy rows
+        self.weights = shepard(interp, fluid, self.rows)
+
+    def copy(self, v):
+        """The Shepard copy ``sum_f w_wf v_f`` at the dummy rows (zero rows elsewhere)."""
+        return self.weights @ np.where(self.fluid[:, None], v, 0.0)
+
+    def no_slip(self, v, copied=None):
+        """``v`` with the dummies carrying ``-sum_f w_wf v_f`` (no-slip, METHOD.md §5 steps 3-4;
+        the mirrored velocity of XSPH ``walls: mirror``); ``copied`` is :meth:`copy` of ``v``."""
+        copied = self.copy(v) if copied is None else copied
+        out = v.copy()
+        out[:self.n][self.rows] = -copied[self.rows]
+        return out
+
+    def extended(self, v):
+        """``v`` with the dummies carrying its Shepard copy (zero normal gradient); needs ``v``
+        refreshed on the fluid ghosts."""
+        out = v.copy()
+        out[:self.n][self.rows] = self.copy(v)[self.rows]
+        return out
+
+    def source(self, vstar, v_copy, wall_source, transform, real_pos, pos_hat, x_min, x_max):
+        """``v*`` with the dummies carrying their PPE-source velocity (METHOD.md §5 step 6):
+        :meth:`extended` ``v*``; ``impermeable`` adds :func:`wall_normal_mirror` of the copied
+        ``v^N`` (``v_copy``)."""
+        n = self.n
+        out = self.extended(vstar)
+        if wall_source == "impermeable":
+            x, z = real_pos[:n, 0], real_pos[:n, 1]
+            out[:n] += wall_normal_mirror(transform, x, z, pos_hat[:n], v_copy, self.rows,
+                                          x_min, x_max)
+        return out
+
+    def fluid_rows(self):
+        """Dummy rows with fluid within reach (their weights sum to one): the PPE's wall rows."""
+        return self.rows & (np.asarray(self.weights.sum(axis=1)).ravel() > 0.5)

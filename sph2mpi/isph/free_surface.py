@@ -1,14 +1,22 @@
-"""The free surface (METHOD.md §6.2): which fluid particles carry the Dirichlet condition, and its value.
+"""The free surface (METHOD.md §5 step 2, §6.2): which fluid particles carry the Dirichlet
+condition of the PPE, and its value.
 
+A fluid particle is on the surface when its position divergence ``div r_i < threshold`` (1.7 of
+2 in 2D), a splash particle when ``div r_i < splash`` or it has fewer than ``min_neighbors``
+neighbours; ``scan: true`` adds the cone scan of :func:`sph2mpi.core.operators.surface_scan`.
 ``free_surface.pressure`` takes one of :data:`SURFACE_PRESSURES`.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
+
+from sph2mpi.core.operators import indicators, surface_scan
 
 #: the Dirichlet value of a free-surface particle (:func:`surface_pressure`)
 SURFACE_PRESSURES = ("zero", "half_cell", "half_particle")
 
-def surface_pressure(c, x, vol_hat, mode="half_cell"):
+def surface_pressure(transform, rho, gravity, dx, x, vol_hat, mode="half_cell"):
     """Dirichlet value of a free-surface particle (METHOD.md §6.2, §6.3), the hydrostatic pressure
     at the depth below the surface where the column-fitted layout puts the top particle:
 
@@ -23,7 +31,36 @@ def surface_pressure(c, x, vol_hat, mode="half_cell"):
     water surface; under an x-dependent alpha (sigma, METHOD.md §8) the depth varies along x, the
     pressure surface tilts and drives a current (0.023 m/s after 1 s in
     cases/sigma_lake_at_rest.yaml)."""
-    alpha = np.broadcast_to(c.transform.alpha(x), np.shape(x))
+    alpha = np.broadcast_to(transform.alpha(x), np.shape(x))
     if mode == "half_particle":
-        return c.rho * c.gravity * (vol_hat / alpha) / (2.0 * c.dx)
-    return c.rho * c.gravity * c.dx / (2.0 * alpha)
+        return rho * gravity * (vol_hat / alpha) / (2.0 * dx)
+    return rho * gravity * dx / (2.0 * alpha)
+
+
+@dataclass(frozen=True)
+class Surface:
+    """The free-surface flags of the owned rows and the number density of METHOD.md §4.1."""
+
+    surface: np.ndarray          # (n_owned,) bool: Dirichlet rows
+    splash: np.ndarray           # (n_owned,) bool: isolated fluid (no OPS, no Taylor terms)
+    number_density: np.ndarray   # (n_owned,) sum_j V_j w_ij, self included
+
+    def flags(self, n_total):
+        """``(n_total, 2)`` int8 ``[surface, splash]`` with zero ghost rows, for a halo refresh."""
+        out = np.zeros((n_total, 2), dtype=np.int8)
+        out[:len(self.surface)] = np.column_stack((self.surface, self.splash))
+        return out
+
+
+def detect(st, fluid, counts, cfg, real_pos, transform):
+    """Flag the owned fluid rows (``cfg`` is the case's ``free_surface`` section)."""
+    n = st.nl.n_owned
+    fo = fluid[:n]
+    div_r, number_density = indicators(st)
+    splash = fo & ((div_r < cfg.splash) | (counts < cfg.min_neighbors))
+    surface = fo & (div_r < cfg.threshold)
+    if cfg.scan:
+        xo, zo = real_pos[:n, 0], real_pos[:n, 1]
+        surface = splash | surface_scan(st, surface, fluid, real_pos, transform.s(xo, zo),
+                                        transform.alpha(xo))
+    return Surface(surface, splash, number_density)

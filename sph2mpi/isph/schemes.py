@@ -29,10 +29,32 @@ import numpy as np
 import scipy.sparse as sp
 
 from sph2mpi.core import operators as op
+from sph2mpi.core.neighbours import build_neighbors
 
 SCHEMES = ("proposed", "conventional")
 #: where the Taylor moments of the corrected operators are taken (analysis or real positions)
 MOMENTS = ("analysis", "real")
+
+
+def analysis_positions(P, transform):
+    """Analysis positions ``(x, alpha z + beta)`` of all rows (METHOD.md eq. 16)."""
+    x, z = P.x[:, 0], P.x[:, 1]
+    return np.column_stack((x, transform.to_analysis(x, z)))
+
+
+def stencil(P, transform, kernel, h, moments="analysis"):
+    """The step's stencil (METHOD.md §4.2): neighbours within the support in analysis space, and,
+    with ``moments: real``, the Taylor moments of the corrected operators taken from the real
+    positions mapped by the transform at each row (:class:`~sph2mpi.core.operators.Stencil`)."""
+    n = P.n_owned
+    pos_hat = analysis_positions(P, transform)
+    nl = build_neighbors(pos_hat, kernel.support_radius(h), n_owned=n)
+    if moments != "real":
+        return op.Stencil(nl, pos_hat, P.vol, kernel, h)
+    xo, zo = P.x[:n, 0], P.x[:n, 1]
+    factors = np.column_stack((np.broadcast_to(transform.s(xo, zo), (n,)),
+                               np.broadcast_to(transform.alpha(xo), (n,))))
+    return op.Stencil(nl, pos_hat, P.vol, kernel, h, moment_pos=P.x, moment_map=factors)
 
 
 @dataclass(frozen=True, eq=False)

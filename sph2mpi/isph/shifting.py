@@ -20,8 +20,48 @@ import numpy as np
 from numba import njit
 
 from sph2mpi.core.kernels import w_dwdr
+from sph2mpi.core.operators import gradient1, interpolation
 
 _COS30 = np.cos(np.pi / 6.0)
+
+
+class Shifting:
+    """OPS at the advected positions (its own neighbour search: the particles moved): the
+    stencil ``st``, its corrected gradient ``grad1`` and interpolation ``interp`` (self excluded)."""
+
+    def __init__(self, st):
+        self.st = st
+        self.grad1 = gradient1(st)
+        self.interp = interpolation(st, include_self=False)
+
+    def concentration(self):
+        """``C_i = sum_j V_j w_ij`` of the owned rows, padded with zero ghost rows."""
+        n_total = self.st.nl.n_total
+        return _padded(self.interp @ np.ones(n_total), n_total)
+
+    def normals(self, conc):
+        """Outward normals of the owned rows (``conc`` refreshed on the ghosts), padded."""
+        return _padded(surface_normals(self.grad1, conc), self.st.nl.n_total)
+
+    def shift(self, normal, surface, splash, fluid, speed_hat, dt, dx, cfg):
+        """The analysis shift of the owned rows (``cfg``: the case's ``stabilisation.ops``)."""
+        return ops_shift(self.st, normal, surface, splash, fluid, speed_hat, dt, dx, cfg.A, cfg.R,
+                         cfg.n, cfg.max_shift)
+
+    def apply(self, P, shift, fluid, transform):
+        """Move the owned fluid rows (``fluid``: owned rows) by the analysis ``shift``."""
+        n = P.n_owned
+        pos_hat = self.st.pos
+        xh = pos_hat[:n, 0] + shift[:, 0]
+        zh = pos_hat[:n, 1] + shift[:, 1]
+        P.x[:n, 0] = np.where(fluid, xh, P.x[:n, 0])
+        P.x[:n, 1] = np.where(fluid, transform.to_real(xh, zh), P.x[:n, 1])
+
+
+def _padded(a, n_total):
+    out = np.zeros((n_total,) + a.shape[1:], dtype=a.dtype)
+    out[:len(a)] = a
+    return out
 
 
 def taylor_velocity(grad1, v, shift):

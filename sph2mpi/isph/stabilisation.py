@@ -1,4 +1,7 @@
-"""Dynamic stabilisation, DS (Tsuruta, Khayyer & Gotoh 2013; METHOD.md §7.2, a reconstruction).
+"""Velocity stabilisation after the correction: DS (METHOD.md §5 step 11, §7.2) and XSPH (§5
+step 12, §7.3).
+
+Dynamic stabilisation, DS (Tsuruta, Khayyer & Gotoh 2013; METHOD.md §7.2, a reconstruction).
 
 A momentum-conserving pairwise repulsion that restores a minimum pair distance ``d_DS`` within one
 step, in analysis space::
@@ -7,10 +10,53 @@ step, in analysis space::
         dv_hat_i += -(m_j / (m_i + m_j)) (d_DS - |r_ij|) / dt  e_ij
 
 A wall/dummy partner is immovable (factor 1); equal fluid masses give 1/2. Only fluid rows move.
+The analysis correction is mapped back to real velocities by ``v = J^-T v_hat`` (§3.3).
+
+XSPH (Monaghan 1989; METHOD.md §7.3): ``v_i <- v_i + eps sum_j V_j w_ij (v_j - v_i)`` over fluid
+neighbours (``walls: none``) or over fluid and dummies carrying the mirrored no-slip velocity
+(``walls: mirror``); ``target: velocity`` stores the smoothed velocity, ``advection`` only moves
+the particles with it.
 """
 
 import numpy as np
 from numba import njit
+
+from sph2mpi.core.particles import FLUID
+
+#: what XSPH smooths (METHOD.md §7.3): the stored velocity, or only the advection velocity
+XSPH_TARGETS = ("velocity", "advection")
+#: what the dummies contribute to XSPH: nothing, or the mirrored (no-slip) fluid velocity
+XSPH_WALLS = ("none", "mirror")
+
+
+def ds_real_velocity(st, ops, P, transform, rho, d_ds, dt):
+    """DS's correction as real velocities ``(n_owned, 2)`` (``d_ds`` absolute, analysis space;
+    masses ``rho V_hat / alpha``, fluid rows only)."""
+    fluid = P.kind == FLUID
+    mass = rho * P.vol / transform.alpha(P.x[:, 0])
+    dvh = ds_velocity(st, mass, fluid, d_ds, dt)
+    return np.column_stack((dvh[:, 0], (dvh[:, 1] - ops.s * dvh[:, 0]) / ops.alpha))
+
+
+def xsph(interp, v, fluid, eps, mirrored=None):
+    """The XSPH-smoothed velocity of the owned rows (fluid rows only change).
+
+    ``v``: (n_total, 2) velocity refreshed on the ghosts; ``mirrored``: ``v`` with the dummies
+    carrying the mirrored velocity (``walls: mirror``, refreshed), or None (fluid neighbours only).
+    """
+    n = interp.shape[0]
+    if mirrored is not None:
+        others = mirrored
+        wsum = np.asarray(interp.sum(axis=1)).ravel()
+    else:
+        others = np.where(fluid[:, None], v, 0.0)
+        wsum = interp @ fluid.astype(float)
+    smooth = np.column_stack((interp @ others[:, 0] - wsum * v[:n, 0],
+                              interp @ others[:, 1] - wsum * v[:n, 1]))
+    out = v[:n].copy()
+    fo = fluid[:n]
+    out[fo] += eps * smooth[fo]
+    return out
 
 
 def ds_velocity(st, mass, movable, d_ds, dt):
@@ -51,8 +97,3 @@ def _ds_rows(indptr, indices, pos, mass, movable, d_ds, dt, out):
         out[i, 0] = ax
         out[i, 1] = az
 
-
-#: what XSPH smooths (METHOD.md §7.3): the stored velocity, or only the advection velocity
-XSPH_TARGETS = ("velocity", "advection")
-#: what the dummies contribute to XSPH: nothing, or the mirrored (no-slip) fluid velocity
-XSPH_WALLS = ("none", "mirror")

@@ -13,17 +13,16 @@ command line can initialise it first with its own options (``petsc4py.init(argv)
   ``-ppe_pc_hypre_boomeramg_strong_threshold 0.5`` on the command line win.
 * The previous pressure is the initial guess; after each solve the converged reason is checked
   and a diverged or stalled solve raises :class:`PPEError` with step, time, reason and residual.
-* PETSc log events (``-log_view``) for the phases of a step come from :func:`event`.
+* The assembly, KSP setup and KSP solve are phases of :mod:`sph2mpi.parallel.profiling` (PETSc
+  log events in ``-log_view``).
 """
-
-import time as _time
-from contextlib import contextmanager
 
 import numpy as np
 from numba import njit
 
+from sph2mpi.parallel.profiling import phase
+
 PREFIX = "ppe_"
-_EVENTS = {}
 
 
 def petsc():
@@ -43,18 +42,6 @@ class SolverOptionsError(ValueError):
 _SET_BY_DEFAULTS = set()      # option names this module wrote (the command line's stay untouched)
 
 
-@contextmanager
-def event(name):
-    """A PETSc log event around a block: ``with ppe.event("neighbours"): ...`` (-log_view)."""
-    PETSc = petsc()
-    ev = _EVENTS.get(name)
-    if ev is None:
-        ev = _EVENTS[name] = PETSc.Log.Event(f"sph2mpi {name}")
-    ev.begin()
-    try:
-        yield
-    finally:
-        ev.end()
 
 
 def set_default_options(defaults, prefix=PREFIX):
@@ -151,7 +138,6 @@ class PressureSolver:
         self.residual = 0.0
         self.total_iterations = 0
         self.solves = 0
-        self.timings = {"assembly": 0.0, "KSP setup": 0.0, "KSP solve": 0.0}
 
     def _set_from_options(self):
         """Options database -> KSP; the previous pressure is the initial guess, except for
@@ -170,6 +156,14 @@ class PressureSolver:
     def pc_type(self):
         return self.ksp.getPC().getType()
 
+    def solve_local(self, system, guess, halo, step=-1, time=float("nan")):
+        """Solve one step's PPE given as local CSR rows (:class:`~sph2mpi.isph.pressure.PPESystem`,
+        local column indices): the columns are numbered by the halo's global rows of every local
+        particle and sorted within each row, then :meth:`solve`."""
+        indptr, cols, data = sort_rows(system.indptr, halo.ppe_rows[system.indices], system.data)
+        return self.solve(indptr, cols, data, system.rhs, guess, n_global=halo.n_global,
+                          step=step, time=time)
+
     def solve(self, indptr, columns, data, rhs, guess, n_global=None, step=-1, time=float("nan")):
         """Solve ``A p = rhs`` for this rank's rows.
 
@@ -185,8 +179,7 @@ class PressureSolver:
         PETSc = petsc()
         n = len(rhs)
         N = n if n_global is None else int(n_global)
-        t0 = _time.perf_counter()
-        with event("assembly"):
+        with phase("assembly"):
             A = PETSc.Mat().createAIJ(size=((n, N), (n, N)),
                                       csr=(np.asarray(indptr, dtype=PETSc.IntType),
                                            np.asarray(columns, dtype=PETSc.IntType),
@@ -197,7 +190,6 @@ class PressureSolver:
             x = A.createVecRight()
             b.setArray(np.asarray(rhs, dtype=PETSc.ScalarType))
             x.setArray(np.asarray(guess, dtype=PETSc.ScalarType))
-        t1 = _time.perf_counter()
         try:
             # after a migration the local size changes, which PETSc accepts only after KSPReset;
             # the reset is collective, so the decision is global; setFromOptions restores what
@@ -206,15 +198,10 @@ class PressureSolver:
                 self.ksp.reset()
                 self._set_from_options()
             self.ksp.setOperators(A)
-            with event("KSP setup"):
+            with phase("KSP setup"):
                 self.ksp.setUp()
-            t2 = _time.perf_counter()
-            with event("KSP solve"):
+            with phase("KSP solve"):
                 self.ksp.solve(b, x)
-            t3 = _time.perf_counter()
-            self.timings["assembly"] += t1 - t0
-            self.timings["KSP setup"] += t2 - t1
-            self.timings["KSP solve"] += t3 - t2
             reason = self.ksp.getConvergedReason()
             self.iterations = self.ksp.getIterationNumber()
             self.residual = self.ksp.getResidualNorm()

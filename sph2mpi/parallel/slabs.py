@@ -1,8 +1,8 @@
-"""Slab decomposition along x over MPI ranks (with ``ppe.py``, the only module importing mpi4py).
+"""Slab decomposition along x over MPI ranks (the only module importing mpi4py).
 
 One :class:`SlabDecomposition` owns the communicator and is handed to whoever needs it; nothing
 else mentions ``COMM_WORLD``. With one rank every call is trivial, so the serial path is this same
-code.
+code (:meth:`SlabDecomposition.serial` and :meth:`Halo.serial` need no MPI at all).
 
 * Rank r owns the particles with ``edges[r] <= x < edges[r + 1]`` (``edges[0] = -inf``,
   ``edges[-1] = +inf``, so the dummy columns outside the side walls belong to the end ranks).
@@ -17,9 +17,9 @@ code.
   identical for any rank count).
 """
 
-from time import perf_counter
-
 import numpy as np
+
+from sph2mpi.parallel.profiling import phase
 
 # packed particle row: x, z, u, w, p, vol, kind, gid (gid < 2**53 is exact in float64)
 _NCOL = 8
@@ -56,8 +56,7 @@ class SlabDecomposition:
     """
 
     def __init__(self, comm=None, x_min=0.0, x_max=1.0, ghost_width=0.0):
-        MPI = _mpi()
-        self.comm = MPI.COMM_WORLD if comm is None else comm
+        self.comm = _mpi().COMM_WORLD if comm is None else comm
         self.rank = self.comm.Get_rank()
         self.size = self.comm.Get_size()
         self.x_min, self.x_max = float(x_min), float(x_max)
@@ -71,7 +70,11 @@ class SlabDecomposition:
                 f"most mpirun -n {most}")
         inner = np.linspace(self.x_min, self.x_max, self.size + 1)[1:-1]
         self.edges = np.concatenate(([-np.inf], inner, [np.inf]))
-        self.timings = {"exchange": 0.0}         # wall seconds in migration, halos, refreshes
+
+    @classmethod
+    def serial(cls, x_min=0.0, x_max=1.0, ghost_width=0.0):
+        """One rank without MPI: the same code path, every exchange trivial (mpi4py not needed)."""
+        return cls(_OneProcess(), x_min, x_max, ghost_width)
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -172,7 +175,10 @@ class SlabDecomposition:
         P = P.subset(np.arange(P.n_owned)) if P.n_owned < P.n else P
         if self.size == 1:
             return P
-        t0 = perf_counter()
+        with phase("exchange"):
+            return self._migrate(P)
+
+    def _migrate(self, P):
         MPI = _mpi()
         dest = self.owner(P.x[:, 0])
         order = np.argsort(dest, kind="stable")
@@ -185,19 +191,21 @@ class SlabDecomposition:
         self.comm.Alltoallv([send, (sc, _displ(sc)), MPI.DOUBLE],
                             [recv, (rc, _displ(rc)), MPI.DOUBLE])
         Q = _unpack(recv)
-        Q = Q.subset(np.argsort(Q.gid, kind="stable"))         # deterministic local order
-        self.timings["exchange"] += perf_counter() - t0
-        return Q
+        return Q.subset(np.argsort(Q.gid, kind="stable"))      # deterministic local order
 
     def halo(self, P):
         """Owned particles + ghosts within the ghost width of each edge (collective).
 
         Returns ``(particles_with_ghosts, Halo)``."""
-        from sph2mpi.core.particles import Particles
         n = P.n_owned
         if self.size == 1:
             return P, Halo(self, n, n, [], [], 0, n)
-        t0 = perf_counter()
+        with phase("exchange"):
+            return self._halo(P)
+
+    def _halo(self, P):
+        from sph2mpi.core.particles import Particles
+        n = P.n_owned
         x = P.x[:n, 0]
         lo, hi = self.edges[self.rank], self.edges[self.rank + 1]
         to_left = np.flatnonzero(x < lo + self.ghost_width) if self.rank > 0 else np.zeros(0, int)
@@ -222,7 +230,6 @@ class SlabDecomposition:
         G.n_owned = n
         offset = self.exscan(n)
         n_global = self.sum(n)
-        self.timings["exchange"] += perf_counter() - t0
         return G, Halo(self, n, G.n, [to_left, to_right], recv_counts, offset, n_global)
 
     def gather(self, fields, gid):
@@ -242,6 +249,11 @@ class SlabDecomposition:
 class Halo:
     """The ghost layer of one step: which owned rows went to which neighbour, how many ghost rows
     came from each, and the global PPE row of every local particle."""
+
+    @classmethod
+    def serial(cls, n):
+        """The halo of ``n`` particles on one rank without ghosts (no MPI)."""
+        return cls(SlabDecomposition.serial(), n, n, [], [], 0, n)
 
     def __init__(self, dec, n_owned, n_total, send, recv_counts, offset=0, n_global=None):
         self.dec = dec
@@ -272,8 +284,11 @@ class Halo:
         values; returns ``arr`` (collective)."""
         if self.dec.size == 1 or not self.send:
             return arr
+        with phase("exchange"):
+            return self._refresh(arr)
+
+    def _refresh(self, arr):
         dec = self.dec
-        t0 = perf_counter()
         a = np.asarray(arr)
         start = self.n_owned
         # first block of ghosts came from the right neighbour (its to_left), then from the left
@@ -284,8 +299,17 @@ class Halo:
             dec.comm.Sendrecv(sendbuf, dest=dest, recvbuf=recvbuf, source=src)
             a[start:start + cnt] = recvbuf
             start += cnt
-        dec.timings["exchange"] += perf_counter() - t0
         return a
+
+
+class _OneProcess:
+    """The communicator of a run without MPI: rank 0 of 1."""
+
+    def Get_rank(self):
+        return 0
+
+    def Get_size(self):
+        return 1
 
 
 def _displ(counts):

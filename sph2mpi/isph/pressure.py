@@ -1,0 +1,57 @@
+"""The pressure Poisson equation of one step as local CSR rows (METHOD.md §5 step 8, seed eqs. 3, 9).
+
+Row kinds (owned rows; columns are owned + ghost particles, local numbering):
+
+* interior fluid: ``lap p_i = rho/dt div v*_i + gamma rho (1 - n_i/n0) / dt^2`` (eq. 9; gamma = 0
+  next to the surface, where the number density is deficient by construction);
+* free surface: Dirichlet ``p_i = p_s`` (``p_s`` from :func:`~sph2mpi.isph.free_surface.surface_pressure`,
+  0 for splash particles and for ``pressure: zero``);
+* wall dummies with fluid in reach: ``p_w - sum_f w_wf p_f = rho g (sum_f w_wf z_f - z_w)``
+  (Neumann with the hydrostatic correction, §6.1); other dummies: ``p_w = 0``.
+
+The global numbering of rows and columns belongs to the solver
+(:meth:`sph2mpi.parallel.pressure_solver.PressureSolver.solve_local`).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sph2mpi.isph.free_surface import surface_pressure
+
+
+@dataclass(frozen=True)
+class PPESystem:
+    """Local CSR rows ``(indptr, indices, data)`` with local column indices, and ``rhs``."""
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    data: np.ndarray
+    rhs: np.ndarray
+
+
+def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, physics, fs_pressure,
+             gamma, dx, dt):
+    """The PPE rows of the owned particles (``surface``: :class:`~sph2mpi.isph.free_surface.Surface`
+    of the owned rows; ``surface_all``: its surface flags refreshed on the ghosts)."""
+    nl = st.nl
+    n = nl.n_owned
+    fo = dummies.fluid[:n]
+    rho, g = physics.rho, physics.gravity
+    row = np.repeat(np.arange(n), np.diff(nl.indptr))
+    interior = fo & ~surface.surface
+    wall_rows = dummies.fluid_rows()
+    data = np.where(interior[row], lap.data, 0.0)
+    data -= np.where(wall_rows[row], dummies.weights.data, 0.0)
+    data[nl.diag[~interior]] = 1.0
+    rhs = np.zeros(n)
+    near_surface = (st.csr(np.ones(nl.nnz)) @ surface_all.astype(float)) > 0
+    gam = np.where(near_surface, 0.0, gamma)
+    rhs[interior] = (rho / dt * div + gam * rho * (1.0 - surface.number_density / n0)
+                     / dt ** 2)[interior]
+    z = P.x[:, 1]
+    rhs[wall_rows] = (rho * g * (dummies.weights @ z - z[:n]))[wall_rows]
+    if fs_pressure in ("half_cell", "half_particle"):
+        top = surface.surface & ~surface.splash
+        rhs[top] = surface_pressure(transform, rho, g, dx, P.x[:n, 0], P.vol[:n], fs_pressure)[top]
+    return PPESystem(nl.indptr, nl.indices, data, rhs)
