@@ -54,7 +54,7 @@ def particles(name, n=400, seed=1, e=0.0):
     rng = np.random.default_rng(seed)
     x = rng.uniform(lo, hi, 4 * n)
     x = x[clear_of(x, breaks, 3 * e + 1e-4)][:n]
-    bed = t.bottom.h(x) if hasattr(t, "bottom") else np.zeros_like(x)
+    bed = t.bottom.h(x) if getattr(t, "bottom", None) is not None else np.zeros_like(x)
     z = bed + rng.uniform(0.0, 1.0, x.size) * (ztop - bed)
     return x, z
 

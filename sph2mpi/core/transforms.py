@@ -29,6 +29,7 @@ from sph2mpi.core.bottoms import Bottom, _check_params, _lookup, _real, make_bot
 
 __all__ = [
     "Transform",
+    "BedFitted",
     "Identity",
     "Ellipsoidal",
     "BottomFitted",
@@ -260,163 +261,22 @@ def _const(x, value):
     return np.full(np.shape(x), value, dtype=float)
 
 
-@dataclass(frozen=True)
-class Identity(Transform):
-    """No transformation: ``alpha = 1``, ``beta = 0`` (METHOD.md eq. 16; c_trans = [0, 1, 1, 0])."""
-
-    def alpha(self, x):
-        """``alpha = 1`` (METHOD.md eq. 16)."""
-        return np.ones_like(_arr(x))
-
-    def dalpha(self, x):
-        """``alpha' = 0``."""
-        return np.zeros_like(_arr(x))
-
-    def d2alpha(self, x):
-        """``alpha'' = 0``."""
-        return np.zeros_like(_arr(x))
-
-    def beta(self, x):
-        """``beta = 0`` (METHOD.md eq. 16)."""
-        return np.zeros_like(_arr(x))
-
-    def dbeta(self, x):
-        """``beta' = 0``."""
-        return np.zeros_like(_arr(x))
-
-    def d2beta(self, x):
-        """``beta'' = 0``."""
-        return np.zeros_like(_arr(x))
-
-
 @dataclass(frozen=True, init=False, repr=False)
-class Ellipsoidal(Transform):
-    """Ellipsoidal-particle transform: ``alpha = H_hat/H`` constant, ``beta = 0``
-    (METHOD.md §3.5, seed eq. 23).
+class BedFitted(Transform):
+    """The bed-fitted family: ``alpha = a`` constant, ``beta = -a h(x)`` (METHOD.md §3.5, seed
+    eqs. 23-25), so ``s = -a h'`` and ``c_trans = [-a h'', 1, a^2 (1 + h'^2), -2 a h']``.
 
-    ``c_trans = [0, 1, alpha^2, 0]``. §9.1 runs ``alpha`` in [0.5, 2.5]. ``alpha > 1`` gives finer real
-    vertical spacing.
+    Four of the five transforms are members: :class:`Identity` (a = 1, flat bed at z = 0),
+    :class:`Ellipsoidal` (a = H_hat/H, flat), :class:`BottomFitted` (a = 1, bed h) and
+    :class:`BottomFittedEllipsoidal` (a and h; the proposed method of §9.3 uses a = 2). ``a > 1``
+    gives a finer real vertical spacing; §9.1 runs a in [0.5, 2.5].
 
     Parameters
     ----------
     alpha : float
-        Constant stretch, > 0. Stored as :attr:`alpha0` (``alpha`` is the method ``alpha(x)``).
-
-    Raises
-    ------
-    ValueError
-        If ``alpha <= 0`` or non-finite.
-    """
-
-    alpha0: float
-
-    def __init__(self, alpha: float):
-        object.__setattr__(self, "alpha0", alpha)
-        self.validate()
-
-    def validate(self) -> None:
-        """Require ``alpha > 0`` and finite (METHOD.md eq. 16)."""
-        object.__setattr__(self, "alpha0", _real("alpha", self.alpha0, positive=True))
-
-    def __repr__(self):
-        return f"Ellipsoidal(alpha={self.alpha0!r})"
-
-    @classmethod
-    def from_heights(cls, H_hat: float, H: float) -> "Ellipsoidal":
-        """Build with ``alpha = H_hat / H`` from the analysis and real reference heights (METHOD.md §3.5).
-
-        Raises
-        ------
-        ValueError
-            If ``H_hat <= 0`` or ``H <= 0``.
-        """
-        return cls(_real("H_hat", H_hat, positive=True) / _real("H", H, positive=True))
-
-    def alpha(self, x):
-        """``alpha = H_hat/H`` (METHOD.md §3.5)."""
-        return _const(x, self.alpha0)
-
-    def dalpha(self, x):
-        """``alpha' = 0``."""
-        return _const(x, 0.0)
-
-    def d2alpha(self, x):
-        """``alpha'' = 0``."""
-        return _const(x, 0.0)
-
-    def beta(self, x):
-        """``beta = 0`` (METHOD.md §3.5)."""
-        return _const(x, 0.0)
-
-    def dbeta(self, x):
-        """``beta' = 0``."""
-        return _const(x, 0.0)
-
-    def d2beta(self, x):
-        """``beta'' = 0``."""
-        return _const(x, 0.0)
-
-
-@dataclass(frozen=True)
-class BottomFitted(Transform):
-    """Bottom-boundary-fitted transform: ``alpha = 1``, ``beta = -h(x)`` (METHOD.md §3.5, seed eq. 24).
-
-    The bed maps to ``z_hat = 0``. ``s = -h'`` and ``c_trans = [-h'', 1, 1 + h'^2, -2h']``.
-
-    Parameters
-    ----------
-    bottom : Bottom
-        Bed profile ``h(x)``.
-    """
-
-    bottom: Bottom
-    needs_bottom: ClassVar[bool] = True
-
-    def __post_init__(self):
-        self.validate()
-
-    def validate(self) -> None:
-        """Require a :class:`~sph2mpi.core.bottoms.Bottom`."""
-        _check_bottom(self.bottom)
-
-    def alpha(self, x):
-        """``alpha = 1`` (METHOD.md §3.5)."""
-        return np.ones_like(_arr(x))
-
-    def dalpha(self, x):
-        """``alpha' = 0``."""
-        return np.zeros_like(_arr(x))
-
-    def d2alpha(self, x):
-        """``alpha'' = 0``."""
-        return np.zeros_like(_arr(x))
-
-    def beta(self, x):
-        """``beta = -h`` (METHOD.md §3.5)."""
-        return -self.bottom.h(x)
-
-    def dbeta(self, x):
-        """``beta' = -h'`` (METHOD.md §3.5)."""
-        return -self.bottom.dh(x)
-
-    def d2beta(self, x):
-        """``beta'' = -h''`` (METHOD.md §3.5)."""
-        return -self.bottom.d2h(x)
-
-
-@dataclass(frozen=True, init=False, repr=False)
-class BottomFittedEllipsoidal(Transform):
-    """Bottom-fitted ellipsoidal transform: ``alpha = H_hat/H`` constant, ``beta = -alpha h(x)``
-    (METHOD.md §3.5, seed eq. 25; the proposed method of §9.3 uses ``alpha = 2``).
-
-    ``s = -alpha h'`` and ``c_trans = [-alpha h'', 1, alpha^2 (1 + h'^2), -2 alpha h']``.
-
-    Parameters
-    ----------
-    alpha : float
-        Constant stretch, > 0. Stored as :attr:`alpha0`.
-    bottom : Bottom
-        Bed profile ``h(x)``.
+        The constant stretch ``a > 0``, stored as :attr:`alpha0` (``alpha`` is the method ``alpha(x)``).
+    bottom : Bottom or None
+        Bed profile ``h(x)``; None is the flat bed ``h = 0``.
 
     Raises
     ------
@@ -425,35 +285,35 @@ class BottomFittedEllipsoidal(Transform):
     """
 
     alpha0: float
-    bottom: Bottom
-    needs_bottom: ClassVar[bool] = True
+    bottom: Bottom | None
 
-    def __init__(self, alpha: float, bottom: Bottom):
+    def __init__(self, alpha: float = 1.0, bottom: Bottom | None = None):
         object.__setattr__(self, "alpha0", alpha)
         object.__setattr__(self, "bottom", bottom)
         self.validate()
 
     def validate(self) -> None:
-        """Require ``alpha > 0`` (METHOD.md eq. 16) and a :class:`~sph2mpi.core.bottoms.Bottom`."""
+        """Require ``alpha > 0`` and finite (METHOD.md eq. 16), and a ``Bottom`` if not flat."""
         object.__setattr__(self, "alpha0", _real("alpha", self.alpha0, positive=True))
-        _check_bottom(self.bottom)
+        if self.bottom is not None or self.needs_bottom:
+            _check_bottom(self.bottom)
 
     def __repr__(self):
-        return f"BottomFittedEllipsoidal(alpha={self.alpha0!r}, bottom={self.bottom!r})"
+        return f"BedFitted(alpha={self.alpha0!r}, bottom={self.bottom!r})"
 
     @classmethod
-    def from_heights(cls, H_hat: float, H: float, bottom: Bottom) -> "BottomFittedEllipsoidal":
-        """Build with ``alpha = H_hat / H`` (METHOD.md §3.5).
+    def _from_heights(cls, H_hat: float, H: float, *bottom: Bottom):
+        """Build with ``a = H_hat / H`` from the analysis and real reference heights (METHOD.md §3.5).
 
         Raises
         ------
         ValueError
             If ``H_hat <= 0`` or ``H <= 0``.
         """
-        return cls(_real("H_hat", H_hat, positive=True) / _real("H", H, positive=True), bottom)
+        return cls(_real("H_hat", H_hat, positive=True) / _real("H", H, positive=True), *bottom)
 
     def alpha(self, x):
-        """``alpha = H_hat/H`` (METHOD.md §3.5)."""
+        """``alpha = a`` (METHOD.md §3.5)."""
         return _const(x, self.alpha0)
 
     def dalpha(self, x):
@@ -465,16 +325,73 @@ class BottomFittedEllipsoidal(Transform):
         return _const(x, 0.0)
 
     def beta(self, x):
-        """``beta = -alpha h`` (METHOD.md §3.5)."""
-        return -self.alpha0 * self.bottom.h(x)
+        """``beta = -a h`` (METHOD.md §3.5)."""
+        return _const(x, 0.0) if self.bottom is None else -self.alpha0 * self.bottom.h(x)
 
     def dbeta(self, x):
-        """``beta' = -alpha h'`` (METHOD.md §3.5)."""
-        return -self.alpha0 * self.bottom.dh(x)
+        """``beta' = -a h'`` (METHOD.md §3.5)."""
+        return _const(x, 0.0) if self.bottom is None else -self.alpha0 * self.bottom.dh(x)
 
     def d2beta(self, x):
-        """``beta'' = -alpha h''`` (METHOD.md §3.5)."""
-        return -self.alpha0 * self.bottom.d2h(x)
+        """``beta'' = -a h''`` (METHOD.md §3.5)."""
+        return _const(x, 0.0) if self.bottom is None else -self.alpha0 * self.bottom.d2h(x)
+
+
+class Identity(BedFitted):
+    """No transformation: ``alpha = 1``, ``beta = 0`` (METHOD.md eq. 16; c_trans = [0, 1, 1, 0])."""
+
+    def __init__(self):
+        super().__init__(1.0, None)
+
+    def __repr__(self):
+        return "Identity()"
+
+
+class Ellipsoidal(BedFitted):
+    """Ellipsoidal particles: ``alpha = H_hat/H`` constant, ``beta = 0`` (METHOD.md §3.5, seed
+    eq. 23; ``c_trans = [0, 1, alpha^2, 0]``)."""
+
+    def __init__(self, alpha: float):
+        super().__init__(alpha, None)
+
+    def __repr__(self):
+        return f"Ellipsoidal(alpha={self.alpha0!r})"
+
+    @classmethod
+    def from_heights(cls, H_hat: float, H: float) -> "Ellipsoidal":
+        """``alpha = H_hat / H`` (METHOD.md §3.5)."""
+        return cls._from_heights(H_hat, H)
+
+
+class BottomFitted(BedFitted):
+    """Bottom-boundary-fitted: ``alpha = 1``, ``beta = -h(x)`` (METHOD.md §3.5, seed eq. 24): the bed
+    maps to ``z_hat = 0``; ``s = -h'``, ``c_trans = [-h'', 1, 1 + h'^2, -2h']``."""
+
+    needs_bottom: ClassVar[bool] = True
+
+    def __init__(self, bottom: Bottom):
+        super().__init__(1.0, bottom)
+
+    def __repr__(self):
+        return f"BottomFitted(bottom={self.bottom!r})"
+
+
+class BottomFittedEllipsoidal(BedFitted):
+    """Bottom-fitted ellipsoidal: ``alpha = H_hat/H`` constant, ``beta = -alpha h(x)`` (METHOD.md
+    §3.5, seed eq. 25)."""
+
+    needs_bottom: ClassVar[bool] = True
+
+    def __init__(self, alpha: float, bottom: Bottom):
+        super().__init__(alpha, bottom)
+
+    def __repr__(self):
+        return f"BottomFittedEllipsoidal(alpha={self.alpha0!r}, bottom={self.bottom!r})"
+
+    @classmethod
+    def from_heights(cls, H_hat: float, H: float, bottom: Bottom) -> "BottomFittedEllipsoidal":
+        """``alpha = H_hat / H`` (METHOD.md §3.5)."""
+        return cls._from_heights(H_hat, H, bottom)
 
 
 @dataclass(frozen=True)
