@@ -37,7 +37,7 @@ def _run(tmp_path, case_file, correction, steps, quick):
     case.setdefault("stabilisation", {}).setdefault("ops", {})["enabled"] = True
     case["stabilisation"]["ops"]["velocity_correction"] = correction
     sim = load_case(case, quick=quick)
-    assert sim.config.ops_velocity is correction
+    assert sim.case.stabilisation.ops.velocity_correction is correction
     sim.run(max_steps=steps, write=False, quiet=True)
     return sim.particles
 
