@@ -88,50 +88,18 @@ class Bottom(ABC):
     ``c0 = -alpha h''``) and §8 (``D = eta0 - h``).
     """
 
+    # each returns a float array with the shape of x (horizontal positions [m])
     @abstractmethod
     def h(self, x):
-        """Bed elevation ``h(x)`` [m] (METHOD.md §3.5).
-
-        Parameters
-        ----------
-        x : array_like
-            Horizontal positions [m].
-
-        Returns
-        -------
-        numpy.ndarray
-            ``h(x)``, float array with the shape of ``x``.
-        """
+        """Bed elevation ``h(x)`` [m] (METHOD.md §3.5)."""
 
     @abstractmethod
     def dh(self, x):
-        """Bed slope ``h'(x)`` [-], which enters ``s`` (METHOD.md eq. 17, §3.5).
-
-        Parameters
-        ----------
-        x : array_like
-            Horizontal positions [m].
-
-        Returns
-        -------
-        numpy.ndarray
-            ``h'(x)``, float array with the shape of ``x``.
-        """
+        """Bed slope ``h'(x)`` [-], which enters ``s`` (METHOD.md eq. 17, §3.5)."""
 
     @abstractmethod
     def d2h(self, x):
-        """Bed curvature ``h''(x)`` [1/m], which enters ``c0`` (METHOD.md eq. 20, §3.5).
-
-        Parameters
-        ----------
-        x : array_like
-            Horizontal positions [m].
-
-        Returns
-        -------
-        numpy.ndarray
-            ``h''(x)``, float array with the shape of ``x``.
-        """
+        """Bed curvature ``h''(x)`` [1/m], which enters ``c0`` (METHOD.md eq. 20, §3.5)."""
 
 
 @dataclass(frozen=True)

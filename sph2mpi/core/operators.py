@@ -119,8 +119,20 @@ class Stencil:
         return (self.kernel.kid, float(self.h), nl.indptr, nl.indices, nl.diag, self.pos, self.vol)
 
 
+class _Fallbacks:
+    """The rows of an operator that fell back to its lower-order form (``fallback``, bool)."""
+
+    @property
+    def n_fallback(self):
+        return int(np.count_nonzero(self.fallback))
+
+    @property
+    def fallback_rows(self):
+        return np.flatnonzero(self.fallback)
+
+
 @dataclass(frozen=True, eq=False)
-class Gradient:
+class Gradient(_Fallbacks):
     """A gradient operator: ``x @ phi`` and ``z @ phi`` are the two components.
 
     ``L`` holds the per-row correction matrices (identity for uncorrected operators and fallback
@@ -136,17 +148,9 @@ class Gradient:
         """``(n_owned, 2)`` array of the gradient of ``phi`` (owned + ghost values)."""
         return np.column_stack((self.x @ phi, self.z @ phi))
 
-    @property
-    def n_fallback(self):
-        return int(np.count_nonzero(self.fallback))
-
-    @property
-    def fallback_rows(self):
-        return np.flatnonzero(self.fallback)
-
 
 @dataclass(frozen=True, eq=False)
-class Hessian:
+class Hessian(_Fallbacks):
     """Second-derivative operators: ``xx @ phi``, ``zz @ phi``, ``xz @ phi`` (the mixed one is
     ``phi_xz`` itself, not ``2 phi_xz``). ``cond`` is ``cond_1(M_i)`` (nan where not computed)."""
 
@@ -166,14 +170,6 @@ class Hessian:
                           shape=self.xx.shape, copy=False)
         m.has_sorted_indices = True
         return m
-
-    @property
-    def n_fallback(self):
-        return int(np.count_nonzero(self.fallback))
-
-    @property
-    def fallback_rows(self):
-        return np.flatnonzero(self.fallback)
 
 
 # --------------------------------------------------------------------------------------------
