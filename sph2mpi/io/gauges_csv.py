@@ -1,0 +1,115 @@
+"""The gauge series of a run, ``<name>_gauges.csv``: header ``time,<gauge1>,...``, one line a sample.
+
+Each sample is one line, written and flushed at once: a killed run leaves every sample but
+perhaps a torn last line, which :func:`read_gauges` skips. A restart cuts the file back to its
+restart time with :func:`cut_after` (through ``<name>_gauges.csv.tmp`` and ``os.replace``, so it
+is never torn): the restarted run recomputes the later samples.
+"""
+
+import os
+import re
+import warnings
+
+import numpy as np
+
+from sph2mpi.io import layout
+
+_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+\-]*$")
+
+
+def check_gauges(gauges):
+    """``(names, xs)`` of ``(name, x)`` pairs; names unique, not ``time``, ``[A-Za-z0-9_.+-]``."""
+    names, xs = [], []
+    for item in gauges:
+        try:
+            name, x = item
+        except (TypeError, ValueError):
+            raise ValueError(f"gauges must be (name, x) pairs, got {item!r}") from None
+        name = str(name)
+        if not _NAME.match(name) or name == "time":
+            raise ValueError(f"bad gauge name {name!r}: use [A-Za-z0-9_][A-Za-z0-9_.+-]*, not 'time'")
+        if name in names:
+            raise ValueError(f"duplicate gauge name {name!r}")
+        names.append(name)
+        xs.append(float(x))
+    return names, xs
+
+
+class GaugeCSV:
+    """Appends samples to ``path``; a new file (``append=False``) gets the header first."""
+
+    def __init__(self, path, names, append=False):
+        self.names = list(names)
+        self._fh = open(path, "a" if append else "w", newline="", encoding="utf-8")
+        if not append:
+            self._fh.write(",".join(["time"] + self.names) + "\n")
+            self._fh.flush()
+
+    def write(self, time, values):
+        vals = [float(v) for v in values]
+        if len(vals) != len(self.names):
+            raise ValueError(f"write_gauges: expected {len(self.names)} values "
+                             f"({', '.join(self.names)}), got {len(vals)}")
+        self._fh.write(",".join(repr(v) for v in [float(time)] + vals) + "\n")
+        self._fh.flush()
+
+    def close(self):
+        self._fh.close()
+
+
+def _lines(path):
+    """The header and the complete, parsing body lines of a gauge CSV (torn or bad tail dropped)."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        text = fh.read()
+    lines = text.split("\n")[:-1]          # the piece after the last newline: "" or a torn line
+    if not lines:
+        return None, [], np.zeros((0, 0))
+    header, width, body, rows = lines[0], lines[0].count(",") + 1, [], []
+    for ln in lines[1:]:
+        vals = ln.split(",")
+        try:
+            row = [float(v) for v in vals] if len(vals) == width else None
+        except ValueError:
+            row = None
+        if row is None:
+            break
+        body.append(ln)
+        rows.append(row)
+    return header, body, np.array(rows, dtype=np.float64).reshape(len(rows), width)
+
+
+def read_gauges(path):
+    """The gauge series of a run: ``{"time": t, <gauge>: values, ...}`` in column order, float64.
+
+    ``path``: the ``<name>_gauges.csv`` file, or anything naming the run (its directory, XDMF or
+    a frame file). A torn last line (a killed run) is skipped.
+    """
+    p = os.fspath(path)
+    if not p.endswith(".csv"):
+        p = layout.csv_path(*layout.locate(p)[:2])
+    header, _, rows = _lines(p)
+    if header is None:
+        raise ValueError(f"{p}: empty, not a gauge CSV")
+    return {h: rows[:, j].copy() for j, h in enumerate(header.split(","))}
+
+
+def cut_after(path, names, t_last):
+    """Keep the header and the samples up to ``t_last`` (gauge times increase), at once.
+
+    A missing file is started afresh with a warning; a header other than ``time,<names>`` is a
+    ValueError naming the file.
+    """
+    want = ",".join(["time"] + list(names))
+    try:
+        header, body, rows = _lines(path)
+    except FileNotFoundError:
+        warnings.warn(f"{path}: missing; the gauge series starts again at t = {t_last:g} s")
+        header, body, rows = want, [], np.zeros((0, 1))
+    if header != want:
+        raise ValueError(f"{path}: header {header!r} is not that of the run's gauges {want!r}")
+    later = np.flatnonzero(~(rows[:, 0] <= t_last))
+    keep = int(later[0]) if later.size else len(body)
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        fh.write("".join(ln + "\n" for ln in [header] + body[:keep]))
+    os.replace(tmp, path)
