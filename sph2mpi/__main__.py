@@ -6,9 +6,12 @@ and ``-log_view`` work as PETSc users expect. The case's ``solver:`` block sets 
 prefix ``ppe_``; the command line wins. Options nothing has used (a misspelled
 ``-ppe_ksp_tpye``) are reported as a warning when the run ends.
 
-``--restart RUN.h5`` continues from the last complete frame of a run file (written by a run of the
-same case, killed or finished; any rank count): into the same files if it is this case's own run
-file, else into the case's files afresh.
+``--restart RUN`` continues a run of the same case (killed, failed or finished; any rank count).
+RUN is the run directory ``runs/NAME`` (its last frame) or one frame file
+``runs/NAME/frames/NAME_000012.h5`` (that frame). If it is this case's own run, the run goes on in
+its files: frame files after that frame are removed (a note says how many), the gauge CSV is cut
+back to its time; to keep them, give the case another name (``--set name=...``), which writes
+new files starting at the restart time, as a run of another case does.
 
 Exit codes: 0 done; 2 bad input (one line naming the key, the value and what is allowed);
 3 the run went unstable or the pressure solve failed (the message says where and when; every frame
@@ -20,7 +23,7 @@ import sys
 
 from sph2mpi import __version__
 
-USAGE = """usage: python -m sph2mpi CASE.yaml [--quiet] [--end T] [--steps N] [--restart RUN.h5]
+USAGE = """usage: python -m sph2mpi CASE.yaml [--quiet] [--end T] [--steps N] [--restart RUN]
                           [--quick] [--set KEY=VALUE ...] [PETSc options]
        python -m sph2mpi --print-default-case | --version | --help
 
@@ -33,7 +36,9 @@ Runs the ISPH case CASE.yaml. PETSc options (single dash) configure the pressure
   --set KEY=VALUE   change one case key (dotted path, YAML value), e.g. --set resolution.dx=0.02
                  --set time.end=5 --set name=coarse --set fluid[0].level=0.3 (a list item by
                  its index); repeatable, applied after --quick
-  --restart RUN.h5  continue from the last complete frame of RUN.h5 (a run of this case)
+  --restart RUN  continue a run of this case: RUN is its directory runs/NAME (from its last
+                 frame) or a frame file runs/NAME/frames/NAME_000012.h5 (from that frame; the
+                 run's later frames are removed, --set name=OTHER keeps them)
 """
 
 
@@ -60,7 +65,8 @@ def split_argv(argv):
             i += 1
         elif a == "--restart":
             if i + 1 >= len(argv):
-                raise UsageError("--restart needs a run file (runs/NAME/NAME.h5)")
+                raise UsageError("--restart needs a run directory (runs/NAME) or a frame file "
+                                 "(runs/NAME/frames/NAME_000012.h5)")
             ours["restart"] = argv[i + 1]
             i += 1
         elif a in ("--end", "--steps"):

@@ -1,6 +1,6 @@
 """A case made ready to run: ``load_case(dict_or_path) -> Simulation``; ``Simulation.run()``.
 
-The time loop, the output cadence (HDF5 frames, gauges), the progress line and the monitors. A run
+The time loop, the output cadence (HDF5 frame files, gauges), the progress line and the monitors. A run
 that goes unstable or whose pressure solve fails stops with the diagnostic of
 :class:`~sph2mpi.isph.step.UnstableRun` / :class:`~sph2mpi.parallel.pressure_solver.PPEError`, after writing the state at
 failure as a last frame; every frame written before stays readable.
@@ -105,7 +105,7 @@ class Simulation:
         self.t = 0.0
         self.step_no = 0
         self._schedule = None                   # (next frame, next gauge) times after a restart
-        self._resume = None                     # the run file a restart continues, if the same
+        self._resume = None                     # the frame index a restart continues after, if own
         self.stepper = None
         self.last_info = None
         self.imbalance = self.dec.imbalance(int(np.count_nonzero(self.particles.fluid)))
@@ -158,44 +158,50 @@ class Simulation:
         return info
 
     def restart(self, path):
-        """Continue from the last complete frame of the run file ``path`` (collective).
+        """Continue from a frame of a run (collective): ``path`` is the run directory (its last
+        frame), its XDMF, or one frame file ``<dir>/frames/<name>_000123.h5``.
 
-        The particles, time, step number and output schedule are those of that frame (of the
-        frame before it if it holds the state of a failed step); with the
-        rank count that wrote it, also its slab edges and each particle's rank, so that the run
-        continues exactly as the uninterrupted one would (every frame leaves the owned particles
-        sorted by id, see :meth:`_sort_owned`). With another rank count the particles are dealt
-        out by position over the case's initial slabs. If ``path`` is this case's own run file,
-        :meth:`run` appends to it (and its XDMF and gauge CSV) after that frame; otherwise it
-        writes the case's files afresh, starting at the restart time.
+        The particles, time, step number and output schedule are those of that frame (from a
+        directory, of the frame before the last one if that holds the state of a failed step
+        of another case's run); with the rank count that wrote it, also its slab edges and each
+        particle's rank, so that the run continues exactly as the uninterrupted one would (every
+        frame leaves the owned particles sorted by id, see :meth:`_sort_owned`). With another
+        rank count the particles are dealt out by position over the case's initial slabs. If
+        the frame belongs to this case's own run (its output directory and name), :meth:`run`
+        continues that run after the frame: its later frame files are removed, the gauge CSV
+        is cut back to the frame's time. Otherwise it writes the case's files afresh, starting
+        at the restart time.
 
         Raises :class:`CaseError` naming the file and the problem when it cannot be read, holds
-        no complete frame, or does not match the case (particle count, ids, kinds, volumes).
+        no frame, is the state of a failed step of this case's own run, or does not match the
+        case (particle count, ids, kinds, volumes).
         """
-        from sph2mpi.io.frames import read_frames
+        from sph2mpi.io import layout
+        from sph2mpi.io.frames import frame_files, read_frames
         path = str(path)
-        problem, frame = None, None
+        problem, frame, resume = None, None, None
         try:
-            got = read_frames(path, last=True)
-            if got and got[0].get("attrs", {}).get("failed"):
-                # the last frame is the state a failed step left: restart from the one before,
-                # into other files (appending after the failed frame would break the series)
-                own = self.case.output_dir / (self.case.name + ".h5")
-                if os.path.exists(own) and os.path.samefile(path, own):
-                    raise FileExistsError
-                got = [f for f in read_frames(path) if not f.get("attrs", {}).get("failed")][-1:]
-            if not got:
-                problem = f"--restart: {path} holds no complete frame to restart from"
-            else:
-                frame = got[0]
-        except FileExistsError:
-            problem = (f"--restart: the last frame of {path} is the state of a failed step; to go on "
-                       f"from the frame before it, give the case another name (its own files would "
-                       f"be overwritten)")
+            directory, name, index = layout.locate(path)
+            out = self.case.output_dir
+            own = name == self.case.name and out.is_dir() and os.path.samefile(directory, out)
+            files = frame_files(path)            # the run's, or the one frame file given
+            frame = read_frames(files[-1])[0]
+            if frame["attrs"].get("failed"):     # the state a failed step left
+                last = layout.locate(files[-1])[2]
+                before = [p for i, p in layout.frame_files(directory, name) if i < last]
+                if own or index is not None or not before:
+                    problem = f"--restart: {files[-1]} is the state of a failed step; " + (
+                        "the run holds no frame before it" if not before else
+                        f"restart from the frame before it (--restart {before[-1]}"
+                        + ("; the frames after that are removed), or give the case another "
+                           "name (--set name=...) to keep this run as it is" if own else ")"))
+                else:                            # another case's run: from the frame before
+                    files, frame = before, read_frames(before[-1])[0]
+            resume = layout.locate(files[-1])[2] if own else None
         except (OSError, KeyError, ValueError) as exc:
-            problem = f"--restart: cannot read {path!r} as a run file: {exc}"
-        if frame is not None and problem is None:
-            problem = self._check_restart_frame(path, frame)
+            problem = f"--restart: cannot read {path!r} as a run: {exc}"
+        if problem is None:
+            problem = self._check_restart_frame(files[-1], frame)
         problem = self.dec.first_error(problem)
         if problem is not None:
             raise CaseError(re.sub(r"^\[rank \d+\] ", "", problem))
@@ -218,8 +224,7 @@ class Simulation:
         self.step_no = int(frame["step"])
         nf, ng = attrs.get("next_frame"), attrs.get("next_gauge")
         self._schedule = (None if nf is None else float(nf), None if ng is None else float(ng))
-        own = self.case.output_dir / (self.case.name + ".h5")
-        self._resume = os.path.exists(own) and os.path.samefile(path, own)
+        self._resume = resume
         self.imbalance = dec.imbalance(int(np.count_nonzero(self.particles.kind == FLUID)))
         return self
 
@@ -341,12 +346,17 @@ class Simulation:
         problem = None
         if write and root:
             try:
-                if self._resume:
-                    writer = RunWriter.resume(str(case.output_dir), case.name)
-                    if writer.n_frames and abs(writer.time_of_last_frame - self.t) > 1e-12:
-                        problem = (f"--restart: the last complete frame of {writer.h5_path} is at "
+                if self._resume is not None:
+                    writer = RunWriter.resume(str(case.output_dir), case.name, last=self._resume)
+                    if abs(writer.time_of_last_frame - self.t) > 1e-12:
+                        problem = (f"--restart: frame {self._resume} of {case.output_dir} is at "
                                    f"t = {writer.time_of_last_frame:g} s, the restart state at "
                                    f"t = {self.t:g} s")
+                    elif writer.removed_frames:    # never silently: a careful user wants to know
+                        print(f"sph2mpi: note: restarting after frame {self._resume} of "
+                              f"{case.output_dir}: removed its {len(writer.removed_frames)} later "
+                              f"frame file(s) and the gauge samples after t = {self.t:g} s",
+                              file=sys.stderr, flush=True)
                 else:
                     writer = RunWriter(str(case.output_dir), case.name, case.source,
                                        attrs={"n_particles": self.n_global, "dx": self.dx,
@@ -424,7 +434,7 @@ class Simulation:
                     writer.write_frame(t_fail, step_fail, fields, attrs={"failed": 1})
                     writer.close()
                 exc.args = (f"{exc.args[0]}; the state at failure is the last frame of "
-                            f"{case.output_dir / (case.name + '.h5')}",)
+                            f"{case.output_dir / (case.name + '.xdmf')}",)
             raise
         finally:
             if writer is not None:
@@ -437,7 +447,7 @@ class Simulation:
                           self.n_global * nsteps / wall if wall > 0 else 0.0,
                           float(np.mean(its)) if its else 0.0,
                           self.dec.max(diagnostics.max_speed(self.particles)),
-                          str(case.output_dir / (case.name + ".h5")) if write else "")
+                          str(case.output_dir / (case.name + ".xdmf")) if write else "")
 
     def _progress(self, end, wall, nsteps):
         info = self.last_info

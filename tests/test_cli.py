@@ -280,7 +280,7 @@ def test_command_line_changes_the_ksp_type(tiny_case, tmp_path):
     assert "type: bcgs" in text
     assert "type: gmres" not in text
     assert "never used" not in r.stderr
-    assert (tmp_path / "out" / "hydrostatic_tank.h5").is_file()
+    assert (tmp_path / "out" / "frames" / "hydrostatic_tank_000000.h5").is_file()
 
 
 def test_misspelled_petsc_option_is_reported(tiny_case, tmp_path):
@@ -322,9 +322,9 @@ def test_case_runs_five_steps(five_steps, name):
     out, runs = five_steps
     sim, summary = runs[name]
     assert summary.steps == 5 and sim.step_no == 5
-    h5 = Path(summary.output)
-    assert h5 == out / sim.case.name / f"{sim.case.name}.h5" and h5.is_file()
-    frames = read_frames(h5)
+    xdmf = Path(summary.output)
+    assert xdmf == out / sim.case.name / f"{sim.case.name}.xdmf" and xdmf.is_file()
+    frames = read_frames(xdmf)
     assert len(frames) >= 2 and summary.frames == len(frames)
     assert frames[0]["step"] == 0 and frames[-1]["step"] == 5
     assert frames[-1]["time"] == pytest.approx(sim.t) and sim.t > 0
@@ -355,18 +355,18 @@ def test_case_runs_five_steps(five_steps, name):
 
 def test_plot_pressure_writes_a_png(five_steps, tmp_path):
     from sph2mpi.io.plot import plot_gauges, plot_pressure
-    h5 = five_steps[1]["hydrostatic_tank.yaml"][1].output
+    run = Path(five_steps[1]["hydrostatic_tank.yaml"][1].output).parent     # the run directory
     png = tmp_path / "pressure.png"
-    assert plot_pressure(h5, png) == str(png)
+    assert plot_pressure(run, png) == str(png)
     data = png.read_bytes()
     assert data[:8] == PNG_SIGNATURE and len(data) > 10_000
     first = tmp_path / "first.png"
-    plot_pressure(h5, first, frame=0, title="t = 0")
+    plot_pressure(run, first, frame=0, title="t = 0")
     assert first.read_bytes()[:8] == PNG_SIGNATURE
     with pytest.raises(IndexError, match="has 2 frame"):
-        plot_pressure(h5, tmp_path / "none.png", frame=2)
+        plot_pressure(run, tmp_path / "none.png", frame=2)
     gauges = tmp_path / "gauges.png"
-    assert plot_gauges(h5, gauges) == str(gauges)
+    assert plot_gauges(run, gauges) == str(gauges)
     assert gauges.read_bytes()[:8] == PNG_SIGNATURE
 
 
@@ -377,7 +377,7 @@ def test_plot_cli_and_a_run_without_gauges(tmp_path, capsys):
     with RunWriter(tmp_path, "nogauge", "name: nogauge\n") as w:
         w.write_frame(0.25, 3, {"position": pos, "pressure": np.array([10.0, 20.0, 0.0, 0.0]),
                                 "kind": np.array([0, 0, 0, 1], np.int8)})
-    h5 = tmp_path / "nogauge.h5"
+    h5 = tmp_path / "frames" / "nogauge_000000.h5"        # one frame file names its run too
     assert plot_main([str(h5)]) == 0
     assert capsys.readouterr().out == f"wrote {tmp_path / 'pressure.png'}\n"
     assert (tmp_path / "pressure.png").read_bytes()[:8] == PNG_SIGNATURE
@@ -415,7 +415,7 @@ def test_unstable_run_stops_with_diagnostic_and_exit_3(tmp_path, cli):
     line, = err.splitlines()
     assert re.match(r"sph2mpi: run stopped: (pressure blow-up|velocity above the bound|non-finite "
                     r"state) at step \d+, t = [0-9.]+ s: .*particle \d+.*x = \(", line), line
-    frames = read_frames(tmp_path / "out" / "hydrostatic_ellipsoidal.h5")
+    frames = read_frames(tmp_path / "out")
     assert len(frames) >= 3 and frames[0]["time"] == 0.0
     t_fail = float(re.search(r"t = ([0-9.]+) s", line).group(1))
     assert frames[-1]["time"] == pytest.approx(t_fail, abs=1e-9)
@@ -428,8 +428,10 @@ def test_set_changes_case_keys_from_the_command_line(cli, tmp_path):
                         "--set", "name=coarse", "--set", "transform={kind: ellipsoidal, alpha: 2}"])
     assert rc == 0, err
     import h5py
-    with h5py.File(tmp_path / "coarse" / "coarse.h5", "r") as f:
+    with h5py.File(tmp_path / "coarse" / "frames" / "coarse_000001.h5", "r") as f:
         assert f.attrs["dx"] == 0.025 and f.attrs["transform"] == "ellipsoidal"
+        case = yaml.safe_load(f.attrs["case"])                   # each frame file stands alone
+        assert case["name"] == "coarse" and case["resolution"]["dx"] == 0.025
 
 
 @pytest.mark.parametrize("pair, start, words", [

@@ -84,7 +84,7 @@ def test_restart_of_a_sigma_run_with_moving_analysis_volumes(tmp_path):
     sim = load_case(data)
     sim.run(max_steps=15, quiet=True)
     moved = sim.particles.vol.copy()
-    again = load_case(data).restart(tmp_path / "sigma_solitary_wave.h5")
+    again = load_case(data).restart(tmp_path)
     assert again.step_no == 15                # the analysis volumes changed, the real ones match
     assert not np.allclose(moved, load_case(data).particles.vol, rtol=1e-12, atol=0)
 
