@@ -60,7 +60,7 @@ def one(case_name, scheme, end, outdir, overrides=None, tag=""):
                       "particles": sim.particles.n, "e_L2": e, "e_L2_offset_free": e_off,
                       "max_speed": diagnostics.max_speed(sim.particles), "wall_s": wall,
                       "ksp_iterations_mean": ksp, "cpu_s": cpu,
-                      "failure": failure, "h5": str(c.output_dir / (c.name + ".h5"))}))
+                      "failure": failure, "run": str(c.output_dir / (c.name + ".xdmf"))}))
 
 
 def run_jobs(jobs, end, runs_dir, n_jobs, fresh=False, cached_only=False):
@@ -134,9 +134,9 @@ def plot(results, path):
     fig, axes = plt.subplots(1, len(CASES), figsize=(12, 4), sharey=True)
     for ax, name in zip(axes, CASES):
         for r in results:
-            if r["case"] != name:
-                continue
-            fr = read_frames(r["h5"])[-1]
+            if r["case"] != name or not os.path.exists(r.get("run", "")):
+                continue                      # (results cached before issue 17 name an .h5)
+            fr = read_frames(r["run"], last=True)[0]
             f = fr["kind"] == 0
             z, p = fr["position"][f, 1], fr["pressure"][f]
             ax.plot(p / 1e3, z, ".", ms=2, label=f"{r['scheme']} (e_L2 off-free {r['e_L2_offset_free']:.1e})")

@@ -65,20 +65,22 @@ def run(name, case, out, ranks, fresh=False, label="run"):
         with open(summary_path) as f:
             return json.load(f)
     os.makedirs(out, exist_ok=True)
-    if fresh:
-        for stale in (name + ".h5", name + ".xdmf", name + "_gauges.csv"):
-            if os.path.exists(os.path.join(out, stale)):
-                os.remove(os.path.join(out, stale))
     import yaml
+    from sph2mpi.io import layout
     from sph2mpi.io.frames import read_frames
+    if fresh:
+        stale = [name + ".h5", name + ".xdmf", name + "_gauges.csv"]   # .h5: before issue 17
+        for path in [os.path.join(out, fn) for fn in stale] + [p for _, p in
+                                                             layout.frame_files(out, name)]:
+            if os.path.exists(path):
+                os.remove(path)
     case = dict(case, output=dict(case.get("output", {}), directory=out))
     case_path = os.path.join(out, name + ".yaml")
     with open(case_path, "w") as f:
         yaml.safe_dump(case, f, sort_keys=False)
-    h5 = os.path.join(out, name + ".h5")
     resume = []
-    if not fresh and os.path.exists(h5) and read_frames(h5, last=True):
-        resume = ["--restart", h5]                # an interrupted run: continue it
+    if not fresh and layout.frame_files(out, name):
+        resume = ["--restart", out]               # an interrupted run: continue it
     cmd = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if ranks > 2 else []) + \
         [sys.executable, "-m", "sph2mpi", case_path] + resume
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
@@ -94,11 +96,10 @@ def run(name, case, out, ranks, fresh=False, label="run"):
     m = re.search(r"\((\d+) steps, ([0-9.]+) s wall", tail)
     summary["steps"] = int(m.group(1)) if m else None
     summary["run_wall_s"] = float(m.group(2)) if m else None   # the time loop, without start-up
-    if os.path.exists(h5):
-        last = read_frames(h5, last=True)
-        if last:
-            summary["t_end"] = last[0]["time"]
-            summary["particles"] = int(len(last[0]["id"]))
+    if layout.frame_files(out, name):
+        last = read_frames(layout.frame_files(out, name)[-1][1])[0]
+        summary["t_end"] = last["time"]
+        summary["particles"] = int(len(last["id"]))
     with open(summary_path, "w") as f:
         json.dump(summary, f, indent=1)
     print(f"[{label}] {name}: exit {p.returncode}, {wall:.0f} s, {tail}", flush=True)

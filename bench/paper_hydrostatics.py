@@ -142,7 +142,7 @@ def plot_fields(results, path):
     fig, axes = plt.subplots(2, 4, figsize=(16, 6.5), gridspec_kw={"width_ratios": [1, 1, 1, 0.8]})
     for row, (name, value) in enumerate(picks):
         found = {(r["scheme"], variant(r)): r for r in results
-                 if parameter(r) == (name, value) and r.get("h5") and os.path.exists(r["h5"])}
+                 if parameter(r) == (name, value) and os.path.exists(r.get("run", ""))}
         for col, key in enumerate(panels):
             ax = axes[row, col]
             r = found.get(key)
@@ -152,7 +152,7 @@ def plot_fields(results, path):
                     "as seed for constant alpha >= 0.5\n(same operators and surface)"
                     if name == "alpha" and key[1] == "improved" else "not run"), fontsize=8)
                 continue
-            fr = read_frames(r["h5"])[-1]
+            fr = read_frames(r["run"], last=True)[0]
             f = fr["kind"] == 0
             x, z, p = fr["position"][f, 0], fr["position"][f, 1], fr["pressure"][f]
             alpha = value if name == "alpha" else 1.0

@@ -291,7 +291,7 @@ def estimator_table(runs, path):
         gauges = sim.case.output.gauges
         xs = [g.x for g in gauges]
         rc = sim.kernel.support_radius(sim.h)
-        frames = read_frames(os.path.join(runs, name, name + ".h5"))
+        frames = read_frames(os.path.join(runs, name))
         t = np.array([f["time"] for f in frames])
         states = [Particles(f["position"], f["velocity"], f["pressure"], f["kind"], f["id"],
                             f["volume"]) for f in frames]
@@ -323,17 +323,20 @@ def pressure_snapshot(runs, variants, t_snap, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import h5py
+    from sph2mpi.io import layout
+    from sph2mpi.io.frames import read_frames
     fig, axes = plt.subplots(len(variants), 1, figsize=(12, 2.6 * len(variants)))
     for ax, (n, lab) in zip(np.atleast_1d(axes), variants):
-        h5 = os.path.join(runs, n, n + ".h5")
-        if not (os.path.exists(h5) and os.path.exists(os.path.join(runs, n, "summary.json"))):
+        files = [p for _, p in layout.frame_files(os.path.join(runs, n), n)]
+        if not (files and os.path.exists(os.path.join(runs, n, "summary.json"))):
             ax.set_axis_off()
             continue
-        with h5py.File(h5, "r") as f:
-            best = min((k for k in f["frames"] if int(f["frames"][k].attrs.get("complete", 0))),
-                       key=lambda k: abs(f["frames"][k].attrs["time"] - t_snap))
-            fr = f["frames"][best]
-            x, kind, p, t = fr["position"][()], fr["kind"][()], fr["pressure"][()], fr.attrs["time"]
+        times = []
+        for path in files:                       # the times alone, not every frame's fields
+            with h5py.File(path, "r") as f:
+                times.append(float(f.attrs["time"]))
+        fr = read_frames(files[int(np.argmin(np.abs(np.array(times) - t_snap)))])[0]
+        x, kind, p, t = fr["position"], fr["kind"], fr["pressure"], fr["time"]
         fl = kind == 0
         sc = ax.scatter(x[fl, 0], x[fl, 1], c=p[fl], s=1.5, cmap="viridis", vmin=0, vmax=1100)
         ax.scatter(x[~fl, 0], x[~fl, 1], c="0.7", s=0.5)
@@ -357,7 +360,7 @@ def field_snapshots(runs, name, times, path, title, xlim, zlim, pmax, aspect=Non
     from sph2mpi.io.frames import read_frames
     if gauges_of(runs, name) is None:
         return
-    frames = read_frames(os.path.join(runs, name, name + ".h5"))
+    frames = read_frames(os.path.join(runs, name))
     ft = np.array([f["time"] for f in frames])
     width = 12 if aspect is None else 5.5
     fig, axes = plt.subplots(len(times), 1, figsize=(width, 2.2 * len(times)), squeeze=False)

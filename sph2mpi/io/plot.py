@@ -1,4 +1,6 @@
-"""Quick-look pictures of a run: ``python -m sph2mpi.io.plot RUN.h5 [--out PNG] [--frame K] [--gauges]``.
+"""Quick-look pictures of a run: ``python -m sph2mpi.io.plot RUN [--out PNG] [--frame K] [--gauges]``.
+
+RUN is the run directory ``runs/NAME``, its ``NAME.xdmf`` or one frame file.
 
 Matplotlib draws through its Agg canvas, chosen inside each function (never at import), so no
 display is needed and the caller's pyplot backend is left alone.
@@ -8,24 +10,17 @@ import os
 import sys
 
 import numpy as np
-import yaml
 
-from sph2mpi.io.frames import read_frames, read_gauges
+from sph2mpi.io.frames import frame_files, locate, read_frames, read_gauges
 
 __all__ = ["plot_pressure", "plot_gauges", "main"]
 
-USAGE = "usage: python -m sph2mpi.io.plot RUN.h5 [--out PNG] [--frame K] [--gauges]"
+USAGE = "usage: python -m sph2mpi.io.plot RUN [--out PNG] [--frame K] [--gauges]"
 
 
-def _case_name(h5_path):
-    """The case name stored in the run file (root attribute ``case``), else the file stem."""
-    import h5py
-    try:
-        with h5py.File(h5_path, "r") as f:
-            name = yaml.safe_load(str(f.attrs.get("case", ""))).get("name")
-    except (AttributeError, yaml.YAMLError):
-        name = None
-    return str(name) if name else os.path.splitext(os.path.basename(os.fspath(h5_path)))[0]
+def _case_name(run):
+    """The run's name (the case's ``name``)."""
+    return locate(run)[1]
 
 
 def _figure(size):
@@ -36,13 +31,13 @@ def _figure(size):
     return fig
 
 
-def plot_pressure(h5_path, png_path, frame=-1, title=None):
+def plot_pressure(run, png_path, frame=-1, title=None):
     """Scatter plot of one frame's particles, fluid coloured by pressure, walls light grey.
 
     Parameters
     ----------
-    h5_path : str or os.PathLike
-        The run file ``<name>.h5``.
+    run : str or os.PathLike
+        The run directory, its XDMF or one frame file.
     png_path : str or os.PathLike
         The PNG to write (its directory must exist).
     frame : int, optional
@@ -60,10 +55,10 @@ def plot_pressure(h5_path, png_path, frame=-1, title=None):
     IndexError
         If the run has no frame ``frame``.
     """
-    frames = read_frames(h5_path)
-    if not -len(frames) <= frame < len(frames):
-        raise IndexError(f"{os.fspath(h5_path)} has {len(frames)} frame(s); frame {frame} does not exist")
-    fr = frames[frame]
+    files = frame_files(run)
+    if not -len(files) <= frame < len(files):
+        raise IndexError(f"{os.fspath(run)} has {len(files)} frame(s); frame {frame} does not exist")
+    fr = read_frames(files[frame])[0]
     pos = fr["position"]
     kind = fr.get("kind", np.zeros(len(pos), np.int8))
     p = fr.get("pressure", np.zeros(len(pos)))
@@ -88,18 +83,18 @@ def plot_pressure(h5_path, png_path, frame=-1, title=None):
         ax.set_aspect("equal")
         ax.set_ylabel("z [m]")
     ax.set_xlabel("x [m]")
-    ax.set_title(title if title is not None else f"{_case_name(h5_path)}, t = {fr['time']:.4g} s")
+    ax.set_title(title if title is not None else f"{_case_name(run)}, t = {fr['time']:.4g} s")
     fig.savefig(png_path, bbox_inches="tight")
     return os.fspath(png_path)
 
 
-def plot_gauges(h5_path, png_path):
+def plot_gauges(run, png_path):
     """Water level against time at every gauge of a run.
 
     Parameters
     ----------
-    h5_path : str or os.PathLike
-        The run file ``<name>.h5``.
+    run : str or os.PathLike
+        The run directory, its XDMF or its ``<name>_gauges.csv``.
     png_path : str or os.PathLike
         The PNG to write.
 
@@ -109,11 +104,11 @@ def plot_gauges(h5_path, png_path):
         ``png_path``, or None (and a message on stderr, nothing written) when the run has no
         gauges or no gauge samples.
     """
-    g = read_gauges(h5_path)
+    g = read_gauges(run)
     t = g.pop("time")
     if not g or t.size == 0:
         why = "no gauges" if not g else "no gauge samples"
-        print(f"sph2mpi.io.plot: {os.fspath(h5_path)} has {why}; no gauge plot written", file=sys.stderr)
+        print(f"sph2mpi.io.plot: {os.fspath(run)} has {why}; no gauge plot written", file=sys.stderr)
         return None
     fig = _figure((8.0, 4.0))
     ax = fig.add_subplot()
@@ -124,7 +119,7 @@ def plot_gauges(h5_path, png_path):
         ax.set_ylim((lo + hi) / 2 - 5e-4, (lo + hi) / 2 + 5e-4)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("water level z [m]")
-    ax.set_title(f"{_case_name(h5_path)}: gauges")
+    ax.set_title(f"{_case_name(run)}: gauges")
     ax.legend()
     ax.grid(alpha=0.3)
     fig.savefig(png_path, bbox_inches="tight")
@@ -136,16 +131,17 @@ def main(argv=None):
     import argparse
     ap = argparse.ArgumentParser(prog="python -m sph2mpi.io.plot", usage=USAGE[7:],
                                  description="Plot the pressure of one frame, or the gauges, of a run.")
-    ap.add_argument("run", help="the run file <name>.h5")
-    ap.add_argument("--out", help="PNG to write (default: pressure.png / gauges.png beside RUN.h5)")
+    ap.add_argument("run", help="the run directory runs/NAME, its NAME.xdmf or a frame file")
+    ap.add_argument("--out", help="PNG to write (default: pressure.png / gauges.png in the run "
+                                  "directory)")
     ap.add_argument("--frame", type=int, default=-1, help="frame index (default -1: the last)")
     ap.add_argument("--gauges", action="store_true", help="plot the gauge time series instead")
     args = ap.parse_args(argv)
-    out = args.out or os.path.join(os.path.dirname(args.run) or ".",
-                                   "gauges.png" if args.gauges else "pressure.png")
     try:
+        out = args.out or os.path.join(locate(args.run)[0],
+                                       "gauges.png" if args.gauges else "pressure.png")
         done = plot_gauges(args.run, out) if args.gauges else plot_pressure(args.run, out, args.frame)
-    except (OSError, KeyError, IndexError) as exc:
+    except (OSError, KeyError, IndexError, ValueError) as exc:
         print(f"sph2mpi.io.plot: error: {exc}", file=sys.stderr)
         return 2
     if done:
