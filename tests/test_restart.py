@@ -76,12 +76,13 @@ def test_killed_run_restarts_and_ends_where_the_uninterrupted_run_ends(tmp_path)
     again = cli(kill_case, "--restart", run)
     assert again.wait(timeout=300) == 0, again.stderr.read()
     got, want = read_frames(run), read_frames(tmp_path / "ref")
-    assert [f["time"] for f in got] == pytest.approx([f["time"] for f in want], abs=1e-12)
-    assert_same(got[-1], want[-1])
+    assert [f["time"] for f in got] == [f["time"] for f in want]
+    for a, b in zip(got, want):                  # every frame, bit for bit
+        assert_same(a, b, tol=0.0)
     gk = read_gauges(tmp_path / "killed" / "killed_gauges.csv")
     gr = read_gauges(tmp_path / "ref" / "ref_gauges.csv")
-    np.testing.assert_allclose(gk["time"], gr["time"], atol=1e-12)    # no gap, no duplicate
-    np.testing.assert_allclose(gk["G1"], gr["G1"], rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(gk["time"], gr["time"])             # no gap, no duplicate
+    np.testing.assert_array_equal(gk["G1"], gr["G1"])
 
 
 def test_restart_from_another_run_file_and_refusals(tmp_path):
