@@ -71,7 +71,7 @@ def run(name, case, out, ranks, fresh=False, label="run"):
     if fresh:
         stale = [name + ".h5", name + ".xdmf", name + "_gauges.csv"]   # .h5: before issue 17
         for path in [os.path.join(out, fn) for fn in stale] + [p for _, p in
-                                                             layout.frame_files(out, name)]:
+                                                             layout.frames_of(out, name)]:
             if os.path.exists(path):
                 os.remove(path)
     case = dict(case, output=dict(case.get("output", {}), directory=out))
@@ -79,7 +79,7 @@ def run(name, case, out, ranks, fresh=False, label="run"):
     with open(case_path, "w") as f:
         yaml.safe_dump(case, f, sort_keys=False)
     resume = []
-    if not fresh and layout.frame_files(out, name):
+    if not fresh and layout.frames_of(out, name):
         resume = ["--restart", out]               # an interrupted run: continue it
     cmd = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if ranks > 2 else []) + \
         [sys.executable, "-m", "sph2mpi", case_path] + resume
@@ -96,8 +96,8 @@ def run(name, case, out, ranks, fresh=False, label="run"):
     m = re.search(r"\((\d+) steps, ([0-9.]+) s wall", tail)
     summary["steps"] = int(m.group(1)) if m else None
     summary["run_wall_s"] = float(m.group(2)) if m else None   # the time loop, without start-up
-    if layout.frame_files(out, name):
-        last = read_frames(layout.frame_files(out, name)[-1][1])[0]
+    if layout.frames_of(out, name):
+        last = read_frames(layout.frames_of(out, name)[-1][1])[0]
         summary["t_end"] = last["time"]
         summary["particles"] = int(len(last["id"]))
     with open(summary_path, "w") as f:

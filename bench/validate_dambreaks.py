@@ -327,7 +327,7 @@ def pressure_snapshot(runs, variants, t_snap, path):
     from sph2mpi.io.frames import read_frames
     fig, axes = plt.subplots(len(variants), 1, figsize=(12, 2.6 * len(variants)))
     for ax, (n, lab) in zip(np.atleast_1d(axes), variants):
-        files = [p for _, p in layout.frame_files(os.path.join(runs, n), n)]
+        files = [p for _, p in layout.frames_of(os.path.join(runs, n), n)]
         if not (files and os.path.exists(os.path.join(runs, n, "summary.json"))):
             ax.set_axis_off()
             continue

@@ -188,7 +188,7 @@ class Simulation:
             frame = read_frames(files[-1])[0]
             if frame["attrs"].get("failed"):     # the state a failed step left
                 last = layout.locate(files[-1])[2]
-                before = [p for i, p in layout.frame_files(directory, name) if i < last]
+                before = [p for i, p in layout.frames_of(directory, name) if i < last]
                 if own or index is not None or not before:
                     problem = f"--restart: {files[-1]} is the state of a failed step; " + (
                         "the run holds no frame before it" if not before else

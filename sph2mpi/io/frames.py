@@ -1,19 +1,16 @@
 """Run output: one HDF5 file per frame, the XDMF index over them and the gauge CSV.
 
-Layout (:mod:`sph2mpi.io.layout`): ``<dir>/frames/<name>_000123.h5``, ``<dir>/<name>.xdmf``
-(:mod:`sph2mpi.io.xdmf`), ``<dir>/<name>_gauges.csv`` (:mod:`sph2mpi.io.gauges_csv`). A frame
-file stands alone: datasets ``/position`` (N, 2) and the other fields (first axis N; bools as
-int8 with attribute ``bool=1``), ``/polyvertex`` (the XDMF connectivity 0..N-1); root attributes
-``time``, ``step``, ``n``, the frame attributes given to :meth:`RunWriter.write_frame` (their
-names in ``frame_attrs``), the case text ``case``, ``sph2mpi_version``, ``created``, the run's
-attributes (:class:`RunWriter` ``attrs``) and ``gauge_names`` / ``gauge_x``.
+Layout: :mod:`sph2mpi.io.layout`. A frame file stands alone: datasets ``/position`` (N, 2), the
+other fields (bools as int8 with attribute ``bool=1``) and ``/polyvertex`` (0..N-1, the XDMF
+connectivity); attributes ``time``, ``step``, ``n``, the frame attributes (named in
+``frame_attrs``), ``case`` (the case text), ``sph2mpi_version``, ``created``, the run's attributes
+and ``gauge_names`` / ``gauge_x``.
 
-Crash safety (SIGKILL at any moment): a frame file is written as ``frames/.<name>_000123.h5.tmp``,
-closed, fsynced (about a millisecond; against power loss, see ``fsync``) and moved onto its final
-name with ``os.replace``, which is atomic: a frame file exists under its final name complete or
-not at all. Only then is the XDMF rewritten (through a tmp file and ``os.replace``), so it lists
-only existing frame files. A restart (:meth:`RunWriter.resume`) removes leftover tmp files,
-rebuilds the XDMF from the frame files and cuts the gauge CSV back to the last frame's time.
+Crash safety: a frame file is written as ``frames/.<name>_000123.h5.tmp``, closed, fsynced and
+renamed with ``os.replace`` (atomic): under its final name a frame file is complete or absent, at
+any kill. The XDMF is rewritten after that rename (:mod:`sph2mpi.io.xdmf`), so it lists existing
+frame files only. A restart (:meth:`RunWriter.resume`) removes tmp leftovers, rebuilds the XDMF
+from the frame files and cuts the gauge CSV back to the last frame (:mod:`sph2mpi.io.gauges_csv`).
 """
 
 import contextlib
@@ -39,39 +36,18 @@ _ATTR_BYTES_MAX = 64000                 # an HDF5 attribute message is at most 6
 
 
 class RunWriter:
-    """Writes a run's frame files, XDMF index and gauge CSV.
+    """Writes a run's frame files, XDMF index and gauge CSV (a context manager, or :meth:`close`).
 
-    Parameters
-    ----------
-    directory : str or os.PathLike
-        Output directory, created if needed (``frames/`` inside it).
-    name : str
-        Run name. A new writer replaces an existing run of that name (its frame files, XDMF and
-        CSV); :meth:`resume` continues one.
-    case_text : str
-        The case file (YAML) text, stored verbatim in every frame file (attribute ``case``).
-    attrs : dict, optional
-        Run attributes stored in every frame file: str, int, float, bool or numeric/str arrays.
-    gauges : sequence of (str, float) pairs, optional
-        Gauge names (``[A-Za-z0-9_][A-Za-z0-9_.+-]*``, unique, not ``time``) and positions x.
-    compression : {None, "gzip", "lzf"}, optional
-        Of the frame datasets (default None: fastest); with the byte-shuffle filter.
-    compression_opts : int, optional
-        gzip level (default 1).
-    fsync : bool, optional
-        fsync each frame file before it gets its final name (default True): after a power loss
-        a frame file under its final name is then complete too. A kill needs no fsync.
+    ``directory`` (created if needed) and ``name``: where; a new writer replaces an existing run
+    of that name, :meth:`resume` continues one. ``case_text``: the case YAML, stored verbatim in
+    every frame file. ``attrs``: run attributes stored in every frame file (str, int, float, bool,
+    numeric or str arrays). ``gauges``: ``(name, x)`` pairs, the CSV columns. ``compression``:
+    None (default, fastest), "gzip" (level ``compression_opts``, default 1) or "lzf", with the
+    shuffle filter. ``fsync`` (default True): each frame file reaches the disk before it gets its
+    final name, so that after a power loss too a frame file there is complete (a kill needs none).
 
-    Attributes
-    ----------
-    n_frames : int
-        The next frame's index (after :meth:`resume`: the last kept frame's index + 1).
-    time_of_last_frame : float or None
-        Time of the last frame (None before the first).
-    gauge_names, gauge_x : list
-        Gauge names in CSV column order, and their positions.
-    removed_frames : list of int
-        Frame indices :meth:`resume` removed (those after ``last``).
+    Attributes: ``n_frames`` (the next frame's index: the last frame's + 1), ``time_of_last_frame``
+    (None before the first), ``gauge_names``, ``gauge_x``, ``removed_frames`` (by :meth:`resume`).
     """
 
     def __init__(self, directory, name, case_text, attrs=None, gauges=(), compression=None,
@@ -88,28 +64,23 @@ class RunWriter:
                                    gauge_x=np.array(self.gauge_x, dtype=np.float64))
         os.makedirs(os.path.join(self.directory, layout.FRAMES), exist_ok=True)
         xdmf.write(self.xdmf_path, self.name, [])    # first: it never lists a frame about to go
-        self._remove(layout.frame_files(self.directory, self.name))
+        self._remove(layout.frames_of(self.directory, self.name))
         self._csv = GaugeCSV(self.csv_path, self.gauge_names)
 
     @classmethod
     def resume(cls, directory, name, last=None, fsync=True):
         """Continue run ``name`` in ``directory`` after its frame ``last`` (default: its last one).
 
-        Frame files numbered after ``last`` and leftover tmp files are removed, the XDMF is
-        rebuilt from the frame files kept, and the gauge CSV is cut back to the time of the last
-        one (the restarted run recomputes the later samples). Run attributes, gauges and
-        compression come from that last frame file. Resuming is idempotent: a resume killed at
-        any point can be run again.
-
-        Raises
-        ------
-        ValueError
-            No frame file of the run (with index ``last``), or one that is not a sph2mpi frame
-            file, or a gauge CSV whose header does not fit; the message names the path.
+        In this order: the XDMF is rebuilt from the frame files kept, frame files after ``last``
+        (the highest first) and leftover tmp files are removed, the gauge CSV is cut back to the
+        last kept frame's time (the restarted run recomputes later samples). Run attributes,
+        gauges and compression come from that frame file. A resume killed at any point can be run
+        again. ValueError naming the path: no frame file (``last``), not a frame file, a CSV
+        header other than the gauges'.
         """
         self = cls.__new__(cls)
         self._setup(directory, name, fsync)
-        found = layout.frame_files(self.directory, self.name)
+        found = layout.frames_of(self.directory, self.name)
         kept = [(i, p) for i, p in found if last is None or i <= last]
         if not kept or (last is not None and kept[-1][0] != last):
             what = "no frame file" if last is None else f"no frame {last}"
@@ -119,17 +90,14 @@ class RunWriter:
             with _open(path) as f:
                 sets = {k: (d.shape, d.dtype) for k, d in f.items() if isinstance(d, h5py.Dataset)}
                 self._grids.append(_grid(self.name, i, f.attrs["time"], sets))
-        with _open(kept[-1][1]) as f:
-            a = f.attrs
-            self.time_of_last_frame = float(a["time"])
+        with _open(path) as f:                                 # the last one kept
+            a, d = f.attrs, f["position"]
             skip = {"time", "step", "n", "created", "frame_attrs"} | set(_names(a))
             self._run_attrs = {k: _text_array(a[k]) for k in a if k not in skip}
             self.gauge_names = _names(a, "gauge_names")
             self.gauge_x = [float(x) for x in a.get("gauge_x", [])]
-            comp = [d for d in f.values() if isinstance(d, h5py.Dataset) and d.compression]
-            self._dset_kw = _dataset_options(comp[0].compression if comp else None,
-                                             comp[0].compression_opts if comp else None)
-        self.n_frames = kept[-1][0] + 1
+            self._dset_kw = _dataset_options(d.compression, d.compression_opts)
+            self.time_of_last_frame, self.n_frames = float(a["time"]), i + 1
         xdmf.write(self.xdmf_path, self.name, self._grids)   # before any frame file goes
         later = [(i, p) for i, p in found if i > kept[-1][0]]
         self.removed_frames = [i for i, _ in later]
@@ -155,43 +123,26 @@ class RunWriter:
             with contextlib.suppress(FileNotFoundError):
                 os.remove(path)
 
-    def frame_path(self, index):
-        """The frame file of frame ``index``."""
-        return layout.frame_path(self.directory, self.name, index)
-
     def write_frame(self, time, step, fields, attrs=None):
-        """Write one frame file and update the XDMF; returns the frame's index.
+        """Write one frame file, then the XDMF; returns the frame's index.
 
-        Parameters
-        ----------
-        time : float
-        step : int
-        fields : dict of str -> numpy.ndarray
-            Arrays with first axis N (the same for all): real numbers, integers or bools (stored
-            as int8). Must contain ``position`` (N, 2) float (real x, z). Not named ``time``,
-            ``step``, ``attrs`` or ``polyvertex``.
-        attrs : dict, optional
-            Frame attributes (read back as the frame's ``"attrs"``): str, int, float, bool or
-            numeric arrays of at most 64000 bytes; not a reserved or run attribute name.
-
-        Raises
-        ------
-        ValueError
-            Missing or malformed ``position``, a field with another N, a bad name or dtype, a
-            bad, reserved or too large frame attribute (the message names it). Nothing is
-            written then; if writing the file fails, its tmp file is removed and the writer
-            stays usable.
+        ``fields``: arrays with first axis N (the same for all): real numbers, integers or bools
+        (stored as int8), ``position`` (N, 2) float (real x, z) among them; not named ``time``,
+        ``step``, ``attrs`` or ``polyvertex``. ``attrs``: frame attributes (read back as the
+        frame's ``"attrs"``): str, int, float, bool or numeric arrays of at most 64000 bytes, not
+        a reserved or run attribute name. Bad input is a ValueError naming it, before anything
+        is written; if writing fails, the tmp file is removed and the writer stays usable.
         """
         self._check_open()
         arrays, n = _check_fields(fields)
         extra = _check_attrs(attrs, _RESERVED_ATTRS | set(self._run_attrs), "frame attribute",
                              text_arrays=False)
-        index, path = self.n_frames, self.frame_path(self.n_frames)
+        index = self.n_frames
+        path, tmp = (layout.frame_path(self.directory, self.name, index, t) for t in (False, True))
         created = datetime.now(timezone.utc).astimezone().isoformat(timespec="seconds")
         file_attrs = {"time": float(time), "step": np.int64(step), "n": np.int64(n), **extra,
                       "frame_attrs": np.array(list(extra), dtype=h5py.string_dtype()),
                       **self._run_attrs, "created": created}
-        tmp = layout.tmp_path(path)
         try:
             with h5py.File(tmp, "w") as f:
                 for key, value in file_attrs.items():
@@ -247,7 +198,7 @@ def frame_files(path):
     directory, name, index = layout.locate(path)
     if index is not None:
         return [os.fspath(path)]
-    files = [p for _, p in layout.frame_files(directory, name)]
+    files = [p for _, p in layout.frames_of(directory, name)]
     if not files:
         raise FileNotFoundError(f"{os.fspath(path)}: no frame files of run {name!r} "
                                 f"({layout.frame_path(directory, name, 0)}, ...)")
@@ -255,29 +206,14 @@ def frame_files(path):
 
 
 def read_frames(path, last=False):
-    """Read the frames of a run.
+    """The frames of a run, in order: ``[{"time", "step", "attrs", <field>: ndarray}, ...]``.
 
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The run directory (``runs/NAME``), its ``NAME.xdmf``, or one frame file
-        (``runs/NAME/frames/NAME_000012.h5``: that frame alone).
-    last : bool, optional
-        Read only the last frame file.
-
-    Returns
-    -------
-    list of dict
-        In frame order, each ``{"time": float, "step": int, "attrs": dict, <field>: ndarray}``;
-        bool fields come back as bool; ``"attrs"`` holds the frame attributes given to
-        :meth:`RunWriter.write_frame` (numpy scalars as Python scalars).
-
-    Raises
-    ------
-    OSError
-        No such path, or no frame file there (FileNotFoundError naming the path).
-    ValueError
-        A path that names no run, or a file that is not a sph2mpi frame file.
+    ``path``: the run directory (``runs/NAME``), its ``NAME.xdmf``, or one frame file
+    (``runs/NAME/frames/NAME_000012.h5``: that frame alone); ``last``: read the last frame file
+    only. Bool fields come back as bool; ``"attrs"`` are the frame attributes given to
+    :meth:`RunWriter.write_frame` (numpy scalars as Python scalars). FileNotFoundError naming
+    the path when there is no such path or no frame file; ValueError for a path that names no
+    run, or a file that is not a sph2mpi frame file.
     """
     files = frame_files(path)
     return [_read_frame(p) for p in (files[-1:] if last else files)]
@@ -316,8 +252,8 @@ def _grid(name, index, time, sets):
 
 def _text_array(value):
     """An attribute as read (str arrays come back as object arrays), ready to be written again."""
-    is_text = isinstance(value, np.ndarray) and value.dtype == object
-    return value.astype(h5py.string_dtype()) if is_text else value
+    text = isinstance(value, np.ndarray) and value.dtype == object
+    return value.astype(h5py.string_dtype()) if text else value
 
 
 def _names(attrs, key="frame_attrs"):
@@ -345,15 +281,11 @@ def _check_attrs(attrs, reserved, what, text_arrays=True):
     return out
 
 
-def _dataset_options(compression, compression_opts):
+def _dataset_options(compression, level):
     if compression not in (None, "gzip", "lzf"):
         raise ValueError(f"compression must be None, 'gzip' or 'lzf', got {compression!r}")
-    if compression is None:
-        return {}
-    kw = {"compression": compression, "shuffle": True}
-    if compression == "gzip":
-        kw["compression_opts"] = 1 if compression_opts is None else int(compression_opts)
-    return kw
+    gzip = {"compression_opts": 1 if level is None else int(level)} if compression == "gzip" else {}
+    return {"compression": compression, "shuffle": True, **gzip} if compression else {}
 
 
 def _check_fields(fields):

@@ -19,20 +19,16 @@ _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+\-]*$")
 
 def check_gauges(gauges):
     """``(names, xs)`` of ``(name, x)`` pairs; names unique, not ``time``, ``[A-Za-z0-9_.+-]``."""
-    names, xs = [], []
-    for item in gauges:
-        try:
-            name, x = item
-        except (TypeError, ValueError):
-            raise ValueError(f"gauges must be (name, x) pairs, got {item!r}") from None
-        name = str(name)
+    pairs = [tuple(g) if isinstance(g, (tuple, list)) and len(g) == 2 else None for g in gauges]
+    if None in pairs:
+        raise ValueError(f"gauges must be (name, x) pairs, got {list(gauges)!r}")
+    names = [str(name) for name, _ in pairs]
+    for k, name in enumerate(names):
         if not _NAME.match(name) or name == "time":
             raise ValueError(f"bad gauge name {name!r}: use [A-Za-z0-9_][A-Za-z0-9_.+-]*, not 'time'")
-        if name in names:
+        if name in names[:k]:
             raise ValueError(f"duplicate gauge name {name!r}")
-        names.append(name)
-        xs.append(float(x))
-    return names, xs
+    return names, [float(x) for _, x in pairs]
 
 
 class GaugeCSV:
@@ -58,20 +54,17 @@ class GaugeCSV:
 
 
 def _lines(path):
-    """The header and the complete, parsing body lines of a gauge CSV (torn or bad tail dropped)."""
+    """Header, body lines and their values, up to a torn or bad line (a killed run's last)."""
     with open(path, newline="", encoding="utf-8") as fh:
-        text = fh.read()
-    lines = text.split("\n")[:-1]          # the piece after the last newline: "" or a torn line
-    if not lines:
-        return None, [], np.zeros((0, 0))
-    header, width, body, rows = lines[0], lines[0].count(",") + 1, [], []
+        lines = fh.read().split("\n")[:-1]    # the piece after the last newline: "" or torn
+    header, body, rows = (lines or [None])[0], [], []
+    width = header.count(",") + 1 if header else 0
     for ln in lines[1:]:
-        vals = ln.split(",")
         try:
-            row = [float(v) for v in vals] if len(vals) == width else None
+            row = [float(v) for v in ln.split(",")]
         except ValueError:
-            row = None
-        if row is None:
+            break
+        if len(row) != width:
             break
         body.append(ln)
         rows.append(row)
@@ -96,8 +89,7 @@ def read_gauges(path):
 def cut_after(path, names, t_last):
     """Keep the header and the samples up to ``t_last`` (gauge times increase), at once.
 
-    A missing file is started afresh with a warning; a header other than ``time,<names>`` is a
-    ValueError naming the file.
+    A missing file starts afresh, warned; a header not ``time,<names>`` is a ValueError.
     """
     want = ",".join(["time"] + list(names))
     try:

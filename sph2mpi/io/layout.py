@@ -13,7 +13,7 @@ import os
 import re
 
 FRAMES = "frames"
-_FRAME = re.compile(r"(.+)_(\d{6,})\.h5")
+_FRAME = re.compile(r"(\.?)(.+)_(\d{6,})\.h5(\.tmp)?")
 
 
 def xdmf_path(directory, name):
@@ -24,54 +24,42 @@ def csv_path(directory, name):
     return os.path.join(directory, name + "_gauges.csv")
 
 
-def frame_path(directory, name, index):
-    return os.path.join(directory, FRAMES, f"{name}_{index:06d}.h5")
+def frame_path(directory, name, index, tmp=False):
+    """Frame ``index``'s file, or (``tmp``) the name it is written under before ``os.replace``."""
+    fn = f"{name}_{index:06d}.h5"
+    return os.path.join(directory, FRAMES, "." + fn + ".tmp" if tmp else fn)
 
 
-def tmp_path(path):
-    """The temporary name a file is written under before ``os.replace`` puts it in place."""
-    head, tail = os.path.split(path)
-    return os.path.join(head, "." + tail + ".tmp") if tail.endswith(".h5") else path + ".tmp"
+def _matches(directory):
+    """``(name, index, is_tmp, path)`` of the frame files (and their tmp files) in frames/."""
+    frames = os.path.join(directory, FRAMES)
+    found = [(_FRAME.fullmatch(fn), fn) for fn in (os.listdir(frames) if os.path.isdir(frames) else [])]
+    return [(m[2], int(m[3]), bool(m[1]), os.path.join(frames, fn)) for m, fn in found
+            if m and bool(m[1]) == bool(m[4])]
 
 
-def frame_files(directory, name):
-    """``[(index, path), ...]`` of the run's frame files, in index order."""
-    try:
-        entries = os.listdir(os.path.join(directory, FRAMES))
-    except FileNotFoundError:
-        return []
-    found = []
-    for fn in entries:
-        m = _FRAME.fullmatch(fn)
-        if m and m.group(1) == name:
-            found.append((int(m.group(2)), os.path.join(directory, FRAMES, fn)))
-    return sorted(found)
+def frames_of(directory, name):
+    """``[(index, path), ...]`` of run ``name``'s frame files, in index order."""
+    return sorted((i, p) for n, i, tmp, p in _matches(directory) if n == name and not tmp)
 
 
 def leftovers(directory, name):
-    """Temporary files a killed writer of run ``name`` may have left."""
-    frames = os.path.join(directory, FRAMES)
-    names = os.listdir(frames) if os.path.isdir(frames) else []
-    ours = [m for m in (_FRAME.fullmatch(fn[1:-4]) for fn in names
-                        if fn.startswith(".") and fn.endswith(".h5.tmp")) if m and m[1] == name]
-    out = [os.path.join(frames, "." + m[0] + ".tmp") for m in ours]
-    return out + [p + ".tmp" for p in (xdmf_path(directory, name), csv_path(directory, name))
-                  if os.path.exists(p + ".tmp")]
+    """The tmp files a killed writer of run ``name`` may have left."""
+    return [p for n, _, tmp, p in _matches(directory) if n == name and tmp] + [
+        p + ".tmp" for p in (xdmf_path(directory, name), csv_path(directory, name))
+        if os.path.exists(p + ".tmp")]
 
 
 def locate(path):
-    """``(directory, name, index)`` of the run ``path`` names; ``index`` is None unless ``path``
-    is one frame file.
+    """``(directory, name, index)`` of the run ``path`` names; ``index`` only for a frame file.
 
-    A directory names the run whose name is the directory's own, else its only run; several
-    runs (or none) there is a ValueError (FileNotFoundError) naming the path.
+    A directory names the run of its own name, else its only run; none there is a
+    FileNotFoundError, several a ValueError, naming the path.
     """
     p = os.fspath(path)
     if os.path.isdir(p):
         names = {fn[:-5] for fn in os.listdir(p) if fn.endswith(".xdmf")}
-        if os.path.isdir(os.path.join(p, FRAMES)):
-            names |= {m.group(1) for m in map(_FRAME.fullmatch, os.listdir(os.path.join(p, FRAMES)))
-                      if m}
+        names |= {n for n, _, tmp, _ in _matches(p) if not tmp}
         base = os.path.basename(os.path.abspath(p))
         if base in names or len(names) == 1:
             return p, base if base in names else names.pop(), None
@@ -83,9 +71,8 @@ def locate(path):
         raise FileNotFoundError(f"{p}: no such file or directory")
     head, tail = os.path.split(p)
     m = _FRAME.fullmatch(tail)
-    if m:
-        run_dir = (os.path.dirname(head) or ".") if head else os.path.dirname(os.getcwd())
-        return run_dir, m[1], int(m[2])
+    if m and not m[1] and not m[4]:
+        return (os.path.dirname(head) or ".") if head else os.path.dirname(os.getcwd()), m[2], int(m[3])
     for suffix in (".xdmf", "_gauges.csv"):
         if tail.endswith(suffix) and len(tail) > len(suffix):
             return head or ".", tail[:-len(suffix)], None
