@@ -332,8 +332,8 @@ def pressure_snapshot(runs, variants, t_snap, path):
             ax.set_axis_off()
             continue
         times = []
-        for path in files:                       # the times alone, not every frame's fields
-            with h5py.File(path, "r") as f:
+        for frame_file in files:                 # the times alone, not every frame's fields
+            with h5py.File(frame_file, "r") as f:
                 times.append(float(f.attrs["time"]))
         fr = read_frames(files[int(np.argmin(np.abs(np.array(times) - t_snap)))])[0]
         x, kind, p, t = fr["position"], fr["kind"], fr["pressure"], fr["time"]

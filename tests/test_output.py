@@ -196,6 +196,10 @@ def test_read_frames_paths(tmp_path, monkeypatch):
     (tmp_path / "frames" / "x_000000.h5").write_text("not HDF5")
     with pytest.raises(ValueError, match=r"x_000000\.h5: not an HDF5 file"):
         read_frames(tmp_path / "frames" / "x_000000.h5")
+    (tmp_path / "old.h5").write_bytes(b"")
+    with pytest.raises(ValueError, match=r"old\.h5: not a run directory, .* one <name>\.h5 is the "
+                                         r"earlier layout"):
+        read_frames(tmp_path / "old.h5")
 
 
 def test_bad_input_names_the_field(tmp_path):
@@ -232,8 +236,9 @@ def test_bad_input_names_the_field(tmp_path):
         RunWriter(tmp_path, "g", "", gauges=[("time", 0.0)])
     with pytest.raises(ValueError, match="attribute 'case' is reserved"):
         RunWriter(tmp_path, "g", "", attrs={"case": "x"})
-    with pytest.raises(ValueError, match="run name must be a plain file name"):
-        RunWriter(tmp_path, "a/b", "")
+    for bad in ("a/b", ".hidden", ""):
+        with pytest.raises(ValueError, match="run name must be a plain file name"):
+            RunWriter(tmp_path, bad, "")
     with pytest.raises(ValueError, match="compression must be"):
         RunWriter(tmp_path, "g", "", compression="zstd")
 

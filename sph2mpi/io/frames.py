@@ -108,7 +108,7 @@ class RunWriter:
 
     def _setup(self, directory, name, fsync):
         name = str(name)
-        if not name or os.sep in name or (os.altsep and os.altsep in name) or name in (".", ".."):
+        if not name or os.sep in name or (os.altsep and os.altsep in name) or name[0] == ".":
             raise ValueError(f"run name must be a plain file name, got {name!r}")
         self.directory, self.name, self._fsync = os.fspath(directory), name, bool(fsync)
         self.xdmf_path = layout.xdmf_path(self.directory, name)

@@ -76,5 +76,7 @@ def locate(path):
     for suffix in (".xdmf", "_gauges.csv"):
         if tail.endswith(suffix) and len(tail) > len(suffix):
             return head or ".", tail[:-len(suffix)], None
+    old = " (a whole run in one <name>.h5 is the earlier layout, not read here)" if tail.endswith(
+        ".h5") else ""
     raise ValueError(f"{p}: not a run directory, <name>.xdmf, <name>_gauges.csv or frame file "
-                     f"{FRAMES}/<name>_NNNNNN.h5")
+                     f"{FRAMES}/<name>_NNNNNN.h5{old}")
