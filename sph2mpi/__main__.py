@@ -97,6 +97,18 @@ def _is_number(s):
         return False
 
 
+def _given_but_unused(names, case):
+    """The unused PETSc options a user gave, each with where from: the command line, or the case's
+    ``solver:`` block; a built-in default the case left as it is (``-ppe_pc_hypre_type`` after
+    ``-ppe_pc_type jacobi``) was given by no one."""
+    from sph2mpi.case import Case
+    from sph2mpi.parallel.pressure_solver import PREFIX, set_by_defaults
+    from_case = set_by_defaults()
+    untouched = {PREFIX + k for k, v in Case().solver.items() if case.solver.get(k) == v}
+    return [f"-{n} (from {'the case' if n in from_case else 'the command line'})" for n in names or []
+            if not (n in from_case and n in untouched)]
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0] in ("-h", "--help"):
@@ -154,10 +166,10 @@ def main(argv=None):
             abort(1)
         raise
     finally:
-        left = unused_options() if started and root else None
+        left = _given_but_unused(unused_options(), sim.case) if started and root else None
         if left:
             print("sph2mpi: warning: PETSc option(s) given but never used (misspelled?): "
-                  + " ".join("-" + name for name in left), file=sys.stderr)
+                  + " ".join(left), file=sys.stderr)
     if not ours["quiet"] and root:
         print(f"wrote {summary.frames} frames to {summary.output} "
               f"({summary.steps} steps, {summary.wall_seconds:.1f} s wall, "

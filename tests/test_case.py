@@ -297,3 +297,91 @@ def test_set_addresses_list_items_by_index():
     assert case.fluid[1].level == 0.1 and case.fluid[0].level == 0.25
     assert case.fluid[0].x == (0.0, 1.0)
     assert parse_case(data).fluid[1].wave.rows == "displaced"
+
+
+# --- bad input found by a user (issue 17) ---------------------------------------------------------
+
+def _tank(dx, width=1.0):
+    return {"domain": {"x_max": width, "z_top": 1.0}, "resolution": {"dx": dx},
+            "fluid": [{"x": [0.0, width], "level": 0.5}]}
+
+
+def test_an_impossible_particle_count_is_refused_before_anything_is_allocated():
+    """dx = 1e-6 m in a 1 m tank is ~5e11 particles: refused naming resolution.dx, the count, the
+    memory it needs and the memory this machine has (it used to end in numpy's MemoryError)."""
+    with pytest.raises(CaseError) as info:
+        parse_case(_tank(1.0e-6))
+    msg = str(info.value)
+    assert info.value.path == "resolution.dx" and "\n" not in msg
+    assert re.search(r"about [0-9.]+e\+11 particles .* need about [0-9.e+]+ GB at 5.6 kB per particle", msg), msg
+    assert "available (MemAvailable)" in msg and msg.endswith("(got 1e-06)")
+
+
+def test_a_particle_count_beyond_the_available_memory_is_refused(monkeypatch):
+    """dx = 2^-14 m: ~1.3e8 particles, ~750 GB at 5.6 kB each: refused on a machine with 24 GB,
+    accepted on one with 1 PB."""
+    import sph2mpi.case.checks as checks
+    monkeypatch.setattr(checks, "available_memory", lambda: 24e9)
+    with pytest.raises(CaseError, match=r"^resolution\.dx: about 1\.34e\+08 particles .* 24 GB"):
+        parse_case(_tank(2.0 ** -14))
+    parse_case(_tank(2.0 ** -7))                                       # 2e4 particles fit
+    monkeypatch.setattr(checks, "available_memory", lambda: 1e15)
+    assert parse_case(_tank(2.0 ** -14)).resolution.dx == 2.0 ** -14
+
+
+@pytest.mark.parametrize("path", CASES, ids=lambda p: p.name)
+def test_the_particle_estimate_matches_the_scene(path):
+    """The estimate the memory check uses (columns x rows, no particle laid) is within 3 % of the
+    particles the scene builder lays (an initial wave adds ~2 %), for every shipped case's quick variant."""
+    from sph2mpi.scene.layout import estimate_particles
+    from sph2mpi.simulation import load_case
+    sim = load_case(path, quick="quick" in yaml.safe_load(path.read_text()))
+    c = sim.case
+    n = estimate_particles(c.transform.build(), c.domain.x_min, c.domain.x_max, c.domain.z_top,
+                           c.resolution.dx, c.resolution.n_wall_layers, [(r.x[0], r.x[1], r.level) for r in c.fluid])
+    assert n == pytest.approx(sim.n_global, rel=0.03)
+
+
+def test_yaml_anchors_and_aliases_are_refused(tmp_path):
+    path = tmp_path / "alias.yaml"
+    path.write_text("name: alias\nsolver:\n  ksp_type: &k gmres\n  pc_type: *k\n")
+    with pytest.raises(CaseError) as info:
+        parse_case(path)
+    assert str(info.value) == (f"{path}:3:13: YAML error: anchors and aliases (&name, *name) are not "
+                               f"allowed in a case file")
+
+
+def test_a_billion_laughs_is_refused_at_once(tmp_path):
+    """~450 bytes of nested aliases under solver: (10^9 strings once expanded) used to hang and grow
+    past 2.8 GB; refused while reading, naming the file and line of the first anchor."""
+    import signal
+    import time
+    lines = ["name: laughs", "solver:", "  a: &a [x, x, x, x, x, x, x, x, x, x]"]
+    lines += [f"  {b}: &{b} [{', '.join([f'*{a}'] * 10)}]" for a, b in zip("abcdefgh", "bcdefghi")]
+    path = tmp_path / "laughs.yaml"
+    path.write_text("\n".join(lines) + "\n")
+
+    def hang(*_):
+        raise TimeoutError("a billion laughs still expanding after 10 s")
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(10)
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(CaseError, match=rf"^{re.escape(str(path))}:3:6: YAML error: anchors and aliases"):
+            parse_case(path)
+        assert time.perf_counter() - t0 < 1.0
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+@pytest.mark.parametrize("text", ["", "# only a comment\n\n", "{}\n"], ids=["empty", "comments", "braces"])
+def test_a_case_file_without_keys_is_refused(tmp_path, text):
+    """An empty case file used to run the whole default case into runs/case/."""
+    path = tmp_path / "empty.yaml"
+    path.write_text(text)
+    with pytest.raises(CaseError) as info:
+        parse_case(path)
+    assert str(info.value).startswith(f"{path}: the case file holds no keys (it would run the whole "
+                                      f"default case into runs/case/)")
+    assert parse_case({}) == Case()                      # a mapping without keys is the default case

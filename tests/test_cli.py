@@ -485,3 +485,49 @@ def test_blas_threads_set_only_before_numpy():
             "print(f(), os.environ.get('OPENBLAS_NUM_THREADS'))")
     r = subprocess.run([sys.executable, "-c", late], env=env, capture_output=True, text=True)
     assert r.stdout.split() == ["False", "None"]
+
+
+# --------------------------------------------------------------------------------------------------
+# bad input found by a user (issue 17)
+
+def test_an_impossible_resolution_is_one_error_line(tmp_path, cli):
+    path = tmp_path / "fine.yaml"
+    path.write_text(f"domain: {{x_max: 1.0, z_top: 1.0}}\nresolution: {{dx: 1.0e-6}}\n"
+                    f"fluid: [{{x: [0.0, 1.0], level: 0.5}}]\noutput: {{directory: '{tmp_path}/out'}}\n")
+    rc, out, err = cli([path, "--quiet"])
+    _check_one_error_line(rc, err, "resolution.dx: about ", ["particles", "kB per particle", "MemAvailable",
+                                                           "(got 1e-06)"])
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("text, start", [
+    ("", "{path}: the case file holds no keys"),
+    ("# nothing here\n", "{path}: the case file holds no keys"),
+    ("name: a\nsolver: {{ksp_type: &t gmres, pc_type: *t}}\n", "{path}:2:20: YAML error: anchors and aliases"),
+], ids=["empty", "comments", "alias"])
+def test_empty_and_aliased_case_files_are_one_error_line(tmp_path, cli, monkeypatch, text, start):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "c.yaml"
+    path.write_text(text.format())
+    rc, out, err = cli([path, "--quiet", "--steps", "1"])
+    _check_one_error_line(rc, err, start.format(path=path), [])
+    assert not (tmp_path / "runs").exists()              # the default case did not run
+
+
+def test_a_bad_petsc_option_value_on_the_command_line_is_named(tiny_case, tmp_path):
+    r = _sph2mpi([tiny_case, "--quiet", "-ppe_ksp_rtol", "abc"], cwd=tmp_path)
+    _check_one_error_line(r.returncode, r.stderr, "solver: PETSc refused the options -ppe_ksp_rtol abc "
+                          "(from the command line): PETSc error", [])
+    assert "-ppe_ksp_max_it" not in r.stderr             # not the whole option list
+
+
+def test_a_case_default_left_unused_is_not_reported(tiny_case, tmp_path):
+    """-ppe_pc_type jacobi leaves the case's default -ppe_pc_hypre_type unused: no one gave it, so no
+    warning; an option the user did give and nothing used is still reported, with where it came from."""
+    r = _sph2mpi([tiny_case, "--quiet", "-ppe_pc_type", "jacobi"], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "never used" not in r.stderr and "pc_hypre_type" not in r.stderr
+    r = _sph2mpi([tiny_case, "--quiet", "-ppe_pc_type", "jacobi", "-ppe_ksp_tpye", "bcgs"], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    warning, = [ln for ln in r.stderr.splitlines() if ln.startswith("sph2mpi: warning:")]
+    assert warning.endswith("never used (misspelled?): -ppe_ksp_tpye (from the command line)"), warning

@@ -246,14 +246,37 @@ class PressureSolver:
         self.ksp.destroy()
 
 
+def set_by_defaults():
+    """Names of the options :func:`set_default_options` wrote (from the case), not the command line's."""
+    return frozenset(_SET_BY_DEFAULTS)
+
+
 def _options_text(prefix):
-    opts = petsc().Options().getAll()
-    return " ".join(f"-{k} {v}".rstrip() for k, v in sorted(opts.items()) if k.startswith(prefix))
+    """The option under ``prefix`` PETSc refused, and where it came from: the first whose removal lets
+    a scratch KSP take the others (each is put back); all of them if there is no single one."""
+    PETSc = petsc()
+    opts = PETSc.Options()
+    given = {k: v for k, v in sorted(opts.getAll().items()) if k.startswith(prefix)}
+    for name, value in given.items():
+        opts.delValue(name)
+        ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
+        try:
+            ksp.setOptionsPrefix(prefix)
+            ksp.setFromOptions()
+        except PETSc.Error:
+            continue
+        finally:
+            ksp.destroy()
+            opts.setValue(name, value)
+        where = "the case's solver: block" if name in _SET_BY_DEFAULTS else "the command line"
+        return f"-{name} {value}".rstrip() + f" (from {where})"
+    return " ".join(f"-{k} {v}".rstrip() for k, v in given.items())
 
 
 _PETSC_CODES = {55: "out of memory", 56: "no support for this operation", 60: "nonconforming sizes",
                 62: "invalid argument (for example a value that is not a number)",
-                63: "argument out of range", 73: "object in wrong state", 86: "unknown type name"}
+                63: "argument out of range (or a value that is not a number)", 73: "object in wrong state",
+                86: "unknown type name"}
 
 
 def _petsc_message(exc, prefix=PREFIX):

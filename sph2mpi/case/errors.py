@@ -1,0 +1,144 @@
+"""One-line case errors, ``"<key.path>: <what is wrong> (got <value>; allowed: <...>)"``.
+
+:func:`translate` turns pydantic's first error into that line: the key path from its location, the
+problem from its type and from the field's declared type and bounds (:func:`expected`,
+:func:`bounds`, which also write the comments of the default case). Checks raise :func:`refuse`.
+"""
+
+import dataclasses
+import types
+import typing
+from typing import Any, Literal, Mapping
+
+from pydantic_core import PydanticCustomError
+
+_UNSET = object()
+
+
+class CaseError(ValueError):
+    """A case that cannot be run. ``str(err)`` is one line that starts with the key path (``err.path``)."""
+
+    def __init__(self, message: str, path: str | None = None):
+        super().__init__(" ".join(str(message).split()))
+        self.path = path
+
+    def __reduce__(self):
+        return type(self), (str(self), self.path)
+
+
+def message(problem: str, got: Any = _UNSET, allowed: Any = None) -> str:
+    """``"<problem> (got <got>; allowed: <allowed>)"``, each part only when given."""
+    text = repr(dict(got) if isinstance(got, Mapping) else got)
+    detail = [] if got is _UNSET else [f"got {text if len(text) <= 80 else text[:77] + '...'}"]
+    if allowed is not None:
+        detail.append("allowed: " + (allowed if isinstance(allowed, str) else ", ".join(map(str, allowed)) or "none"))
+    return problem + (f" ({'; '.join(detail)})" if detail else "")
+
+
+def join(path: str, key: Any) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path and key and not key.startswith("[") else f"{path}{key}"
+
+
+def fail(path: str, problem: str, **detail):
+    """Raise ``CaseError("<path>: <problem> (...)")``."""
+    raise CaseError(f"{path or '<case>'}: {message(problem, **detail)}", path or "<case>")
+
+
+def refuse(key: str, problem: str, **detail):
+    """In a validator: refuse ``key`` (relative to the section validated; ``""``: the section)."""
+    raise PydanticCustomError("case", "{text}", {"key": key, "text": message(problem, **detail)})
+
+
+def strip(ann) -> tuple[Any, bool]:
+    """``(annotation without Annotated and None, optional?)``."""
+    optional = False
+    while True:
+        args = typing.get_args(ann)
+        if typing.get_origin(ann) is typing.Annotated:
+            ann = args[0]
+        elif typing.get_origin(ann) in (typing.Union, types.UnionType) and type(None) in args:
+            ann, optional = next(a for a in args if a is not type(None)), True
+        else:
+            return ann, optional
+
+
+def keys(cls) -> str:
+    return getattr(cls, "KEYS", None) or ", ".join(f.name for f in dataclasses.fields(cls) if f.init)
+
+
+def expected(ann) -> tuple[str, Any]:
+    """``(what a value must be, allowed values or None)`` for a field's annotation."""
+    ann, optional = strip(ann)
+    args, origin = typing.get_args(ann), typing.get_origin(ann)
+    what = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}.get(ann, "a value")
+    allowed = list(args) if origin is Literal else f"keys {keys(ann)}" if dataclasses.is_dataclass(ann) else None
+    if origin is Literal or dataclasses.is_dataclass(ann):
+        what = "a string" if origin is Literal else "a mapping"
+    elif origin is tuple and args[-1] is not Ellipsis:
+        what = "a list of two numbers"
+    elif origin is tuple:
+        item = strip(args[0])[0]
+        what = "a list of mappings" if dataclasses.is_dataclass(item) else "a list"
+        allowed = list(typing.get_args(item)) if typing.get_origin(item) is Literal else None
+    return what + (" or null" if optional else ""), allowed
+
+
+def bounds(info) -> str:
+    """``"> 0"``, ``">= 0"``, ``"in (0, 1]"``, ... from a field's gt/ge/lt/le (``"finite"`` if none)."""
+    b = {k: getattr(m, k) for m in info.metadata for k in ("gt", "ge", "lt", "le") if hasattr(m, k)}
+    lo = f"({b['gt']:g}" if "gt" in b else f"[{b['ge']:g}" if "ge" in b else None
+    hi = f"{b['lt']:g})" if "lt" in b else f"{b['le']:g}]" if "le" in b else None
+    if lo and hi:
+        return f"in {lo}, {hi}"
+    key = next((k for k in ("gt", "ge", "lt", "le") if k in b), None)
+    return f"{dict(gt='>', ge='>=', lt='<', le='<=')[key]} {b[key]:g}" if key else "finite"
+
+
+def _field_at(cls, loc):
+    """``(owner class, key, FieldInfo, annotation)`` at an error location (info None: an unknown key)."""
+    name = info = None
+    ann = cls
+    for part in loc:
+        item = strip(ann)[0]
+        if isinstance(part, int):
+            ann = typing.get_args(item)[0] if typing.get_args(item) else ann
+        elif dataclasses.is_dataclass(item) and part in item.__pydantic_fields__:
+            cls, name, info = item, part, item.__pydantic_fields__[part]
+            ann = info.annotation
+        else:
+            return (item if dataclasses.is_dataclass(item) else cls), part, None, None
+    return cls, name, info, ann
+
+
+def translate(exc, root) -> CaseError:
+    """The first error of a pydantic ``ValidationError`` (validating ``root``) as a :class:`CaseError`."""
+    e = exc.errors(include_url=False)[0]
+    if e["type"] == "missing" and isinstance(e["loc"][-1], int):      # a pair with one number
+        e = dict(e, type="tuple_type", loc=e["loc"][:-1])
+    path = ""
+    for part in e["loc"]:
+        path = join(path, part)
+    kind, got = e["type"], e.get("input")
+    if kind == "case":
+        path = join(path, e["ctx"]["key"]) or "<case>"
+        return CaseError(f"{path}: {e['ctx']['text']}", path)
+    owner, name, info, ann = _field_at(root, e["loc"])
+    title = info.title or name.replace("_", " ") if info else ""
+    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        problem = message("unknown key", allowed=keys(owner).split(", "))
+    elif kind.startswith("missing"):
+        problem = "missing required key"
+    elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal", "finite_number"):
+        problem = message(f"must be {bounds(info)}", got=float(got) if strip(ann)[0] is float else got)
+    elif kind == "string_pattern_mismatch":
+        problem = message(f"invalid {title}", got=got, allowed=f"regex {e['ctx']['pattern'].strip('^$')}")
+    elif kind == "too_short" and expected(ann)[0] == "a list of mappings":
+        problem = message(f"needs at least {e['ctx']['min_length']} entry", got=got)
+    elif kind == "literal_error" and isinstance(got, str):
+        problem = message(f"unknown {title}", got=got, allowed=expected(ann)[1])
+    else:
+        must, allowed = expected(ann)
+        problem = message(f"must be {must}", got=got, allowed=allowed)
+    return CaseError(f"{path or '<case>'}: {problem}", path or "<case>")
