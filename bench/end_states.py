@@ -90,6 +90,9 @@ def main(argv=None):
     worst = 0.0
     for path in sorted(glob.glob(os.path.join(a.directory, "*.npz"))):
         name = os.path.basename(path)[:-4]
+        if name not in states:               # saved by a version with more runs
+            print(f"{name:9s} not a run of this version: skipped")
+            continue
         ref = np.load(path)
         for key in ("position", "velocity", "pressure"):
             scale = max(float(np.abs(ref[key]).max()), 1e-300)
