@@ -3,8 +3,8 @@
 Everything after the case file that starts with a single ``-`` goes to PETSc's options database
 (with its value, if the next word is not an option), so ``-ppe_ksp_type bcgs``, ``-ppe_ksp_monitor``
 and ``-log_view`` work as PETSc users expect. The case's ``solver:`` block sets defaults under the
-prefix ``ppe_``; the command line wins. Options nothing has used (a misspelled
-``-ppe_ksp_tpye``) are reported as a warning when the run ends.
+prefix ``ppe_``; the command line wins. Options a user gave that nothing has used (a misspelled
+``-ppe_ksp_tpye``) are reported as a warning when the run ends, with where each came from.
 
 ``--restart RUN.h5`` continues from the last complete frame of a run file (written by a run of the
 same case, killed or finished; any rank count): into the same files if it is this case's own run
@@ -105,7 +105,7 @@ def _given_but_unused(names, case):
     from sph2mpi.parallel.pressure_solver import PREFIX, set_by_defaults
     from_case = set_by_defaults()
     untouched = {PREFIX + k for k, v in Case().solver.items() if case.solver.get(k) == v}
-    return [f"-{n} (from {'the case' if n in from_case else 'the command line'})" for n in names or []
+    return [f"-{n} (from {"the case's solver: block" if n in from_case else 'the command line'})" for n in names or []
             if not (n in from_case and n in untouched)]
 
 

@@ -75,8 +75,8 @@ class Domain:
 class Resolution:
     dx: Real = Field(0.01, gt=0, description="particle spacing [m] in ANALYSIS space (METHOD.md §4.1); "
                      "the real vertical spacing is dx/alpha")
-    kernel: one_of(KERNELS) = Field("wendland_c2", description="smoothing kernel: wendland_c2 (h = 1.5 dx, "
-                                    "support 2h) or quintic_spline (h = dx, support 3h)")
+    kernel: one_of(KERNELS) = Field("wendland_c2", description="smoothing kernel (" + "; ".join(
+        f"{k}: h = {v.h_ratio:g} dx, support {v.support:g} h" for k, v in KERNELS.items()) + ")")
     h_ratio: Real | None = Field(None, gt=0, description="h = h_ratio dx; null = the kernel's own ratio")
     wall_layers: Int | None = Field(None, ge=1, description="dummy layers behind every wall (METHOD.md "
                                     "§6.1); null = ceil(support radius / dx)")
