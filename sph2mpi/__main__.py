@@ -105,7 +105,8 @@ def _given_but_unused(names, case):
     from sph2mpi.parallel.pressure_solver import PREFIX, set_by_defaults
     from_case = set_by_defaults()
     untouched = {PREFIX + k for k, v in Case().solver.items() if case.solver.get(k) == v}
-    return [f"-{n} (from {"the case's solver: block" if n in from_case else 'the command line'})" for n in names or []
+    where = {True: "the case's solver: block", False: "the command line"}
+    return [f"-{n} (from {where[n in from_case]})" for n in names or []
             if not (n in from_case and n in untouched)]
 
 
