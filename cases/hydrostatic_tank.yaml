@@ -2,8 +2,8 @@
 # (seed ch. 5(1)). Still water, 25 cm deep, rests on a flat bed in a 50 cm wide tank. The particles
 # start on a perfect lattice at rest with p = 0, and the first PPE solve builds the hydrostatic field.
 # Run to t = 10 s with a fixed time step. Check: p = rho0 g (eta0 - z), error metric seed eq. 27.
-# Keys not set here take the values of sph2mpi/default_case.yaml (rho0 = 1000, nu = 1e-6, g = 9.81,
-# Wendland C2 with h = 1.5 dx, 3 dummy layers).
+# Keys not set here take the default case's values (python -m sph2mpi --print-default-case:
+# rho0 = 1000, nu = 1e-6, g = 9.81, Wendland C2 with h = 1.5 dx, 3 dummy layers).
 name: hydrostatic_tank
 
 domain:

@@ -12,9 +12,9 @@ domain:
   x_min: 0.0
   x_max: 7.0
   z_top: 0.35
-  # The divergence sees the bed and the walls (sph2mpi/default_case.yaml): with the default copy the
+  # The divergence sees the bed and the walls (docs/case_defaults.md): with the default copy the
   # wave loses height over the slope, crest 0.0376 m at G4 against 0.0436 m with impermeable
-  # (uniform particles, dx = 2 cm; sigma N = 12: G3 0.0385 -> 0.0422 m; README, "Walls")
+  # (uniform particles, dx = 2 cm; sigma N = 12: G3 0.0385 -> 0.0422 m; docs/validation.md, "Walls the divergence sees")
   wall_source: impermeable
 
 resolution:
