@@ -116,6 +116,36 @@ def _given_but_unused(names, case):
             if not (n in from_case and n in untouched)]
 
 
+def _command_line_options(petsc_argv, insert):
+    """The names of the command line's PETSc options; with ``insert``, also put them into the
+    database (PETSc already initialised: ``main`` called again in the same process, as tests and
+    scripts do). :func:`_remove_options` takes them out when the run ends, so that one run's
+    options never reach the next."""
+    from petsc4py import PETSc
+    opts, names, i = PETSc.Options(), [], 0
+    while i < len(petsc_argv):
+        name = petsc_argv[i].lstrip("-")
+        value = None
+        if i + 1 < len(petsc_argv) and (not petsc_argv[i + 1].startswith("-")
+                                        or _is_number(petsc_argv[i + 1])):
+            value, i = petsc_argv[i + 1], i + 1
+        if insert:
+            opts.setValue(name, value)
+        names.append(name)
+        i += 1
+    if insert:
+        from sph2mpi.parallel.pressure_solver import claim_options
+        claim_options(names)
+    return names
+
+
+def _remove_options(names):
+    if names:
+        from petsc4py import PETSc
+        for name in names:
+            PETSc.Options().delValue(name)
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0] in ("-h", "--help"):
@@ -138,7 +168,9 @@ def main(argv=None):
     from .runtime import single_threaded_blas
     single_threaded_blas()                  # before numpy is imported (petsc4py imports it)
     import petsc4py
-    petsc4py.init([sys.argv[0]] + petsc_argv)
+    fresh = "petsc4py.PETSc" not in sys.modules
+    petsc4py.init([sys.argv[0]] + petsc_argv)       # takes the options only on its first call
+    given = _command_line_options(petsc_argv, insert=not fresh)
 
     from sph2mpi.case import CaseError
     from sph2mpi.isph.step import UnstableRun
@@ -177,6 +209,7 @@ def main(argv=None):
         if left:
             print("sph2mpi: warning: PETSc option(s) given but never used (misspelled?): "
                   + " ".join(left), file=sys.stderr)
+        _remove_options(given)
     if not ours["quiet"] and root:
         print(f"wrote {summary.frames} frames to {summary.output} "
               f"({summary.steps} steps, {summary.wall_seconds:.1f} s wall, "

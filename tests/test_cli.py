@@ -421,18 +421,27 @@ def test_unstable_run_stops_with_diagnostic_and_exit_3(tmp_path, cli):
     assert frames[-1]["time"] == pytest.approx(t_fail, abs=1e-9)
 
 
-def test_failed_pressure_solve_names_the_step_and_time_of_the_state_it_stores(tmp_path):
+@pytest.mark.parametrize("where", ["subprocess", "in-process"])
+def test_failed_pressure_solve_names_the_step_and_time_of_the_state_it_stores(tmp_path, cli, where):
     """A pressure solve that cannot converge (one unpreconditioned KSP iteration) stops the run with exit 3
     at the first step; the message and the stored state at failure share one numbering: step 1,
-    t = dt (issue 17: it said step 0, t = 0 s while the frame held step 1)."""
+    t = dt (issue 17: it said step 0, t = 0 s while the frame held step 1). In-process, after
+    PETSc was initialised by an earlier run, the options still take effect (and are gone after)."""
     from sph2mpi.io.frames import read_frames
     case = tmp_path / "c.yaml"
     case.write_text(f"time: {{end: 1.0, dt_max: 5.0e-4, fixed_dt: true}}\n"
                     f"output: {{directory: '{tmp_path}/out'}}\n")
-    r = subprocess.run([sys.executable, "-m", "sph2mpi", str(case), "--quiet", "-ppe_pc_type", "none",
-                        "-ppe_ksp_max_it", "1"], capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode == 3, r.stderr
-    line, = r.stderr.splitlines()
+    args = [str(case), "--quiet", "-ppe_pc_type", "none", "-ppe_ksp_max_it", "1"]
+    if where == "subprocess":
+        r = subprocess.run([sys.executable, "-m", "sph2mpi", *args], capture_output=True,
+                           text=True, cwd=ROOT)
+        rc, err = r.returncode, r.stderr
+    else:
+        rc, out, err = cli(args)
+        from petsc4py import PETSc
+        assert not PETSc.Options().hasName("ppe_pc_type")     # removed when the run ended
+    assert rc == 3, err
+    line, = err.splitlines()
     assert "pressure solve failed at step 1, t = 0.0005 s" in line, line
     last = read_frames(tmp_path / "out", last=True)[0]
     assert last["attrs"]["failed"] == 1 and last["step"] == 1

@@ -233,6 +233,12 @@ class PressureSolver:
         self.ksp.destroy()
 
 
+def claim_options(names):
+    """Mark the options ``names`` (without dash) as the command line's: an earlier run's defaults
+    of the same name no longer own them (:func:`set_default_options` leaves them alone)."""
+    _SET_BY_DEFAULTS.difference_update(names)
+
+
 def set_by_defaults():
     """Names of the options :func:`set_default_options` wrote (from the case), not the command line's."""
     return frozenset(_SET_BY_DEFAULTS)
