@@ -9,17 +9,20 @@ def stacked_phases(labels, phases, ylabel, title, path, notes=None):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = plt.subplots(figsize=(7.4, 4.4))
     bottom = np.zeros(len(labels))
-    for k in phases[0]:
+    keys = list(phases[0])
+    colours = plt.get_cmap("tab20" if len(keys) > 10 else "tab10").colors   # one colour a phase
+    for k, colour in zip(keys, colours):
         v = np.array([p[k] for p in phases])
-        ax.bar(labels, v, bottom=bottom, label=k)
+        ax.bar(labels, v, bottom=bottom, label=k, color=colour, width=0.5)
         bottom += v
     for i, note in enumerate(notes or []):
         ax.text(i, bottom[i] * 1.02, note, ha="center", fontsize=8)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.legend(fontsize=7)
+    handles, names = ax.get_legend_handles_labels()
+    ax.legend(handles[::-1], names[::-1], fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
