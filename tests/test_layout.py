@@ -98,3 +98,39 @@ def test_a_serial_step_runs_without_mpi_and_petsc_and_matches_the_petsc_solve(tm
     assert np.abs(x - P.x[order]).max() < 1e-10
     assert np.abs(p - P.p[order]).max() < 1e-8 * np.abs(p).max()
     assert np.abs(p).max() > 100.0                  # a real hydrostatic pressure field
+
+
+def test_profiling_phases_are_exclusive_and_add_up():
+    """profiling.phase accounts each phase's own time: a nested phase's seconds are not counted
+    again in its parent, so the phases add up to the time spent inside them."""
+    import time
+    from sph2mpi.parallel import profiling
+    profiling.reset()
+    t0 = time.perf_counter()
+    with profiling.phase("outer"):
+        time.sleep(0.02)
+        with profiling.phase("inner"):
+            time.sleep(0.05)
+        with profiling.phase("inner"):
+            time.sleep(0.01)
+    total = time.perf_counter() - t0
+    s = profiling.seconds()
+    assert set(s) == {"outer", "inner"}
+    assert 0.06 <= s["inner"] < 0.075 and 0.02 <= s["outer"] < 0.035
+    assert abs(s["outer"] + s["inner"] - total) < 1e-3
+    profiling.reset()
+    assert profiling.seconds() == {}
+
+
+def test_a_step_is_timed_phase_by_phase(tmp_path):
+    """Every named phase of ISPH.step shows up in the profile of one step."""
+    import scenes
+    from sph2mpi.parallel import profiling
+    from sph2mpi.simulation import load_case
+    sim = load_case(scenes.dam_over_bump(tmp_path))
+    profiling.reset()
+    sim.step()
+    got = profiling.seconds()
+    for name in ("neighbours", "free surface", "operators", "predictor", "pressure", "assembly",
+                 "KSP setup", "KSP solve", "correction", "DS", "XSPH", "advection", "checks"):
+        assert got.get(name, 0.0) > 0.0, name
