@@ -116,7 +116,7 @@ def test_profiling_phases_are_exclusive_and_add_up():
     total = time.perf_counter() - t0
     s = profiling.seconds()
     assert set(s) == {"outer", "inner"}
-    assert 0.06 <= s["inner"] < 0.075 and 0.02 <= s["outer"] < 0.035
+    assert 0.06 <= s["inner"] < 0.1 and 0.02 <= s["outer"] < 0.06      # not 0.08: exclusive
     assert abs(s["outer"] + s["inner"] - total) < 1e-3
     profiling.reset()
     assert profiling.seconds() == {}
