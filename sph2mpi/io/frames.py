@@ -30,8 +30,8 @@ __all__ = ["RunWriter", "read_frames", "frame_files", "read_gauges", "locate"]
 locate = layout.locate
 _FIELD_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _RESERVED_FIELDS = {"time", "step", "attrs", "polyvertex"}
-_RESERVED_ATTRS = {"time", "step", "n", "frame_attrs", "case", "sph2mpi_version", "created",
-                   "gauge_names", "gauge_x"}
+_PER_FRAME = {"time", "step", "n", "frame_attrs", "created"}       # the rest: the run's
+_RESERVED_ATTRS = _PER_FRAME | {"case", "sph2mpi_version", "gauge_names", "gauge_x"}
 _ATTR_BYTES_MAX = 64000                 # an HDF5 attribute message is at most 64 KiB
 
 
@@ -52,8 +52,6 @@ class RunWriter:
 
     def __init__(self, directory, name, case_text, attrs=None, gauges=(), compression=None,
                  compression_opts=None, fsync=True):
-        if not isinstance(case_text, str):
-            raise ValueError(f"case_text must be str, got {type(case_text).__name__}")
         self._setup(directory, name, fsync)
         self._dset_kw = _dataset_options(compression, compression_opts)
         self.gauge_names, self.gauge_x = check_gauges(gauges)
@@ -63,9 +61,7 @@ class RunWriter:
             self._run_attrs.update(gauge_names=np.array(self.gauge_names, dtype=h5py.string_dtype()),
                                    gauge_x=np.array(self.gauge_x, dtype=np.float64))
         os.makedirs(os.path.join(self.directory, layout.FRAMES), exist_ok=True)
-        xdmf.write(self.xdmf_path, self.name, [])    # first: it never lists a frame about to go
-        self._remove(layout.frames_of(self.directory, self.name))
-        self._csv = GaugeCSV(self.csv_path, self.gauge_names)
+        self._start(layout.frames_of(self.directory, self.name))
 
     @classmethod
     def resume(cls, directory, name, last=None, fsync=True):
@@ -88,22 +84,17 @@ class RunWriter:
                              f"{self.name!r} to restart from")
         for i, path in kept:
             with _open(path) as f:
-                sets = {k: (d.shape, d.dtype) for k, d in f.items() if isinstance(d, h5py.Dataset)}
-                self._grids.append(_grid(self.name, i, f.attrs["time"], sets))
+                self._grids.append(xdmf.grid(self.name, i, f))
         with _open(path) as f:                                 # the last one kept
             a, d = f.attrs, f["position"]
-            skip = {"time", "step", "n", "created", "frame_attrs"} | set(_names(a))
+            skip = _PER_FRAME | set(_names(a))
             self._run_attrs = {k: _text_array(a[k]) for k in a if k not in skip}
             self.gauge_names = _names(a, "gauge_names")
             self.gauge_x = [float(x) for x in a.get("gauge_x", [])]
             self._dset_kw = _dataset_options(d.compression, d.compression_opts)
             self.time_of_last_frame, self.n_frames = float(a["time"]), i + 1
-        xdmf.write(self.xdmf_path, self.name, self._grids)   # before any frame file goes
-        later = [(i, p) for i, p in found if i > kept[-1][0]]
-        self.removed_frames = [i for i, _ in later]
-        self._remove(later)                                    # the highest first
-        cut_after(self.csv_path, self.gauge_names, self.time_of_last_frame)
-        self._csv = GaugeCSV(self.csv_path, self.gauge_names, append=True)
+        self.removed_frames = [i for i, _ in found[len(kept):]]
+        self._start(found[len(kept):], cut=True)
         return self
 
     def _setup(self, directory, name, fsync):
@@ -114,24 +105,27 @@ class RunWriter:
         self.xdmf_path = layout.xdmf_path(self.directory, name)
         self.csv_path = layout.csv_path(self.directory, name)
         self.n_frames, self.time_of_last_frame = 0, None
-        self.removed_frames, self._grids, self._csv, self._closed = [], [], None, False
+        self.removed_frames, self._grids, self._closed = [], [], False
 
-    def _remove(self, frames):
-        """Remove frame files ``[(index, path)]`` (the highest index first) and leftover tmp files."""
-        for path in [p for _, p in sorted(frames, reverse=True)] + layout.leftovers(self.directory,
-                                                                                    self.name):
+    def _start(self, drop, cut=False):
+        """Write the XDMF of the frames kept, then remove the frame files ``drop`` (``[(index,
+        path)]``, the highest first) and tmp leftovers; open the CSV, ``cut`` after the last frame."""
+        xdmf.write(self.xdmf_path, self.name, self._grids)   # it never lists a frame about to go
+        for path in [p for _, p in drop[::-1]] + layout.leftovers(self.directory, self.name):
             with contextlib.suppress(FileNotFoundError):
                 os.remove(path)
+        if cut:
+            cut_after(self.csv_path, self.gauge_names, self.time_of_last_frame)
+        self._csv = GaugeCSV(self.csv_path, self.gauge_names, append=cut)
 
     def write_frame(self, time, step, fields, attrs=None):
         """Write one frame file, then the XDMF; returns the frame's index.
 
-        ``fields``: arrays with first axis N (the same for all): real numbers, integers or bools
-        (stored as int8), ``position`` (N, 2) float (real x, z) among them; not named ``time``,
-        ``step``, ``attrs`` or ``polyvertex``. ``attrs``: frame attributes (read back as the
-        frame's ``"attrs"``): str, int, float, bool or numeric arrays of at most 64000 bytes, not
-        a reserved or run attribute name. Bad input is a ValueError naming it, before anything
-        is written; if writing fails, the tmp file is removed and the writer stays usable.
+        ``fields``: arrays with first axis N: real numbers, integers or bools, ``position`` (N, 2)
+        float among them. ``attrs``: frame attributes (the frame's ``"attrs"`` when read): str,
+        int, float, bool or numeric arrays up to 64000 bytes. Bad input is a ValueError naming
+        it, before anything is written; if writing fails, the tmp file is removed and the writer
+        stays usable.
         """
         self._check_open()
         arrays, n = _check_fields(fields)
@@ -140,32 +134,28 @@ class RunWriter:
         index = self.n_frames
         path, tmp = (layout.frame_path(self.directory, self.name, index, t) for t in (False, True))
         created = datetime.now(timezone.utc).astimezone().isoformat(timespec="seconds")
-        file_attrs = {"time": float(time), "step": np.int64(step), "n": np.int64(n), **extra,
-                      "frame_attrs": np.array(list(extra), dtype=h5py.string_dtype()),
-                      **self._run_attrs, "created": created}
         try:
             with h5py.File(tmp, "w") as f:
-                for key, value in file_attrs.items():
-                    f.attrs[key] = value
-                for fname, (arr, was_bool) in arrays.items():
-                    d = f.create_dataset(fname, data=arr, **(self._dset_kw if arr.size else {}))
-                    if was_bool:
+                f.attrs.update({"time": float(time), "step": np.int64(step), "n": np.int64(n),
+                                **extra, "frame_attrs": np.array(list(extra), h5py.string_dtype()),
+                                **self._run_attrs, "created": created})
+                for key, arr in arrays.items():
+                    data = arr.astype(np.int8) if arr.dtype == bool else arr
+                    d = f.create_dataset(key, data=data, **(self._dset_kw if arr.size else {}))
+                    if data is not arr:
                         d.attrs["bool"] = np.int8(1)
                 f.create_dataset("polyvertex", data=np.arange(n, dtype=np.int32))
+                grid = xdmf.grid(self.name, index, f)
             if self._fsync:
-                fd = os.open(tmp, os.O_RDONLY)
-                try:
-                    os.fsync(fd)
-                finally:
-                    os.close(fd)
+                with open(tmp, "rb") as fh:
+                    os.fsync(fh.fileno())
             os.replace(tmp, path)
         except BaseException:
             with contextlib.suppress(OSError):
                 os.remove(tmp)
             raise
         self.n_frames, self.time_of_last_frame = index + 1, float(time)
-        sets = {k: (a.shape, a.dtype) for k, (a, _) in arrays.items()}
-        self._grids.append(_grid(self.name, index, time, dict(sets, polyvertex=((n,), np.int32))))
+        self._grids.append(grid)
         xdmf.write(self.xdmf_path, self.name, self._grids)
         return index
 
@@ -176,16 +166,14 @@ class RunWriter:
 
     def close(self):
         """Close the gauge CSV. Idempotent."""
-        if self._csv is not None:
-            self._csv.close()
+        self._csv.close()
         self._closed = True
 
     def __enter__(self):
         return self
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, *exc):
         self.close()
-        return False
 
     def _check_open(self):
         if self._closed:
@@ -208,12 +196,11 @@ def frame_files(path):
 def read_frames(path, last=False):
     """The frames of a run, in order: ``[{"time", "step", "attrs", <field>: ndarray}, ...]``.
 
-    ``path``: the run directory (``runs/NAME``), its ``NAME.xdmf``, or one frame file
-    (``runs/NAME/frames/NAME_000012.h5``: that frame alone); ``last``: read the last frame file
-    only. Bool fields come back as bool; ``"attrs"`` are the frame attributes given to
-    :meth:`RunWriter.write_frame` (numpy scalars as Python scalars). FileNotFoundError naming
-    the path when there is no such path or no frame file; ValueError for a path that names no
-    run, or a file that is not a sph2mpi frame file.
+    ``path``: the run directory (``runs/NAME``), its ``NAME.xdmf``, or one frame file (that
+    frame alone, :func:`frame_files`); ``last``: read the last frame file only. Bool fields come
+    back as bool; ``"attrs"`` are the frame attributes (numpy scalars as Python scalars).
+    FileNotFoundError naming the path when there is no such path or no frame file; ValueError
+    for a path that names no run, or a file that is not a sph2mpi frame file.
     """
     files = frame_files(path)
     return [_read_frame(p) for p in (files[-1:] if last else files)]
@@ -246,10 +233,6 @@ def _open(path):
         yield f
 
 
-def _grid(name, index, time, sets):
-    return xdmf.grid(index, time, f"{layout.FRAMES}/{name}_{index:06d}.h5", sets)
-
-
 def _text_array(value):
     """An attribute as read (str arrays come back as object arrays), ready to be written again."""
     text = isinstance(value, np.ndarray) and value.dtype == object
@@ -263,8 +246,6 @@ def _names(attrs, key="frame_attrs"):
 def _check_attrs(attrs, reserved, what, text_arrays=True):
     out = {}
     for key, value in (attrs or {}).items():
-        if not isinstance(key, str) or not key or "/" in key:
-            raise ValueError(f"{what} names must be non-empty str without '/', got {key!r}")
         if key in reserved:
             raise ValueError(f"{what} {key!r} is reserved (written by RunWriter)")
         if isinstance(value, (str, bool, int, float)) or (isinstance(value, np.generic)
@@ -272,7 +253,7 @@ def _check_attrs(attrs, reserved, what, text_arrays=True):
             out[key] = value
             continue
         arr = np.asarray(value) if isinstance(value, (list, tuple, np.ndarray)) else None
-        if arr is None or arr.dtype.kind not in "biuf" + ("U" if text_arrays else ""):
+        if arr is None or arr.dtype.kind not in "biuf" + "U" * text_arrays:
             raise ValueError(f"{what} {key!r}: unsupported value of type {type(value).__name__}")
         if arr.dtype.kind != "U" and arr.nbytes > _ATTR_BYTES_MAX:
             raise ValueError(f"{what} {key!r}: {arr.nbytes} bytes, more than an HDF5 attribute "
@@ -289,31 +270,22 @@ def _dataset_options(compression, level):
 
 
 def _check_fields(fields):
-    if not isinstance(fields, dict):
-        raise ValueError(f"fields must be a dict of name -> array, got {type(fields).__name__}")
+    """``({name: array}, N)`` of ``fields`` (``position`` first); ValueError naming a bad one."""
     if "position" not in fields:
         raise ValueError(f"fields must contain 'position' (N, 2); got {sorted(fields)}")
-    pos = np.asarray(fields["position"])
+    arrays = {k: np.asarray(fields[k]) for k in ["position", *fields]}
+    pos = arrays["position"]
     if pos.ndim != 2 or pos.shape[1] != 2 or pos.dtype.name not in ("float32", "float64"):
         raise ValueError(f"field 'position' must be a float32/float64 (N, 2) array, got shape "
                          f"{pos.shape} dtype {pos.dtype}")
-    n = pos.shape[0]
-    arrays = {"position": (pos, False)}
-    for fname, value in fields.items():
-        if fname == "position":
-            continue
-        if not isinstance(fname, str) or not _FIELD_NAME.match(fname) or fname in _RESERVED_FIELDS:
-            raise ValueError(f"bad field name {fname!r}: use [A-Za-z_][A-Za-z0-9_]*, not "
+    for key, arr in arrays.items():
+        if not isinstance(key, str) or not _FIELD_NAME.match(key) or key in _RESERVED_FIELDS:
+            raise ValueError(f"bad field name {key!r}: use [A-Za-z_][A-Za-z0-9_]*, not "
                              f"time/step/attrs/polyvertex")
-        arr = np.asarray(value)
-        if arr.ndim < 1 or arr.shape[0] != n:
-            raise ValueError(f"field {fname!r} has first axis {arr.shape[:1] or '()'} but "
-                             f"'position' has N = {n}")
-        if arr.dtype.kind == "b":
-            arrays[fname] = (arr.astype(np.int8), True)
-        elif arr.dtype.name in xdmf.NUMBER:
-            arrays[fname] = (arr, False)
-        else:
-            raise ValueError(f"field {fname!r} has unsupported dtype {arr.dtype} "
+        if arr.ndim < 1 or arr.shape[0] != len(pos):
+            raise ValueError(f"field {key!r} has first axis {arr.shape[:1] or '()'} but "
+                             f"'position' has N = {len(pos)}")
+        if arr.dtype.kind != "b" and arr.dtype.name not in xdmf.NUMBER:
+            raise ValueError(f"field {key!r} has unsupported dtype {arr.dtype} "
                              f"(use bool, integers, float32 or float64)")
-    return arrays, n
+    return arrays, len(pos)

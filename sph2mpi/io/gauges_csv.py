@@ -2,8 +2,8 @@
 
 Each sample is one line, written and flushed at once: a killed run leaves every sample but
 perhaps a torn last line, which :func:`read_gauges` skips. A restart cuts the file back to its
-restart time with :func:`cut_after` (through ``<name>_gauges.csv.tmp`` and ``os.replace``, so it
-is never torn): the restarted run recomputes the later samples.
+restart time with :func:`cut_after` (replaced whole, never torn): the restarted run recomputes the
+later samples.
 """
 
 import os
@@ -19,16 +19,13 @@ _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+\-]*$")
 
 def check_gauges(gauges):
     """``(names, xs)`` of ``(name, x)`` pairs; names unique, not ``time``, ``[A-Za-z0-9_.+-]``."""
-    pairs = [tuple(g) if isinstance(g, (tuple, list)) and len(g) == 2 else None for g in gauges]
-    if None in pairs:
-        raise ValueError(f"gauges must be (name, x) pairs, got {list(gauges)!r}")
-    names = [str(name) for name, _ in pairs]
+    names = [str(name) for name, _ in gauges]
     for k, name in enumerate(names):
         if not _NAME.match(name) or name == "time":
             raise ValueError(f"bad gauge name {name!r}: use [A-Za-z0-9_][A-Za-z0-9_.+-]*, not 'time'")
         if name in names[:k]:
             raise ValueError(f"duplicate gauge name {name!r}")
-    return names, [float(x) for _, x in pairs]
+    return names, [float(x) for _, x in gauges]
 
 
 class GaugeCSV:
@@ -99,9 +96,5 @@ def cut_after(path, names, t_last):
         header, body, rows = want, [], np.zeros((0, 1))
     if header != want:
         raise ValueError(f"{path}: header {header!r} is not that of the run's gauges {want!r}")
-    later = np.flatnonzero(~(rows[:, 0] <= t_last))
-    keep = int(later[0]) if later.size else len(body)
-    tmp = path + ".tmp"
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        fh.write("".join(ln + "\n" for ln in [header] + body[:keep]))
-    os.replace(tmp, path)
+    keep = next((k for k, t in enumerate(rows[:, 0]) if not t <= t_last), len(body))
+    layout.replace_text(path, "".join(ln + "\n" for ln in [header] + body[:keep]))

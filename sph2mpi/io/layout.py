@@ -6,7 +6,8 @@ One directory per run (``output.directory``, default ``runs/<name>/``)::
     <name>_gauges.csv           the gauge series, one line a sample
     frames/<name>_000123.h5     frame 123, one HDF5 file (written as frames/.<name>_000123.h5.tmp)
 
-A path naming a run (:func:`locate`) is the directory, the XDMF, the gauge CSV or one frame file.
+The XDMF and the CSV are replaced whole through ``<file>.tmp`` (:func:`replace_text`). A path
+naming a run (:func:`locate`) is the directory, the XDMF, the gauge CSV or one frame file.
 """
 
 import os
@@ -25,9 +26,17 @@ def csv_path(directory, name):
 
 
 def frame_path(directory, name, index, tmp=False):
-    """Frame ``index``'s file, or (``tmp``) the name it is written under before ``os.replace``."""
+    """Frame ``index``'s file (directory ``""``: as the XDMF references it), or (``tmp``) the
+    name it is written under before ``os.replace``."""
     fn = f"{name}_{index:06d}.h5"
     return os.path.join(directory, FRAMES, "." + fn + ".tmp" if tmp else fn)
+
+
+def replace_text(path, text):
+    """Write ``path`` at once: through ``path.tmp`` and ``os.replace``, never torn."""
+    with open(path + ".tmp", "w", newline="", encoding="utf-8") as fh:
+        fh.write(text)
+    os.replace(path + ".tmp", path)
 
 
 def _matches(directory):
@@ -44,10 +53,9 @@ def frames_of(directory, name):
 
 
 def leftovers(directory, name):
-    """The tmp files a killed writer of run ``name`` may have left."""
+    """The tmp files a killed writer of run ``name`` may have left (not all need exist)."""
     return [p for n, _, tmp, p in _matches(directory) if n == name and tmp] + [
-        p + ".tmp" for p in (xdmf_path(directory, name), csv_path(directory, name))
-        if os.path.exists(p + ".tmp")]
+        xdmf_path(directory, name) + ".tmp", csv_path(directory, name) + ".tmp"]
 
 
 def locate(path):

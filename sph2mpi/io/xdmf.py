@@ -1,7 +1,7 @@
 """The XDMF 3 index of a run, ``<name>.xdmf``: a temporal collection over its frame files.
 
-Rewritten whole after each frame, through ``<name>.xdmf.tmp`` and ``os.replace``: always valid
-XML, and it lists a frame only after the frame file is in place under its final name.
+Rewritten whole after each frame (:func:`sph2mpi.io.layout.replace_text`): always valid XML, and
+it lists a frame only after the frame file is in place under its final name.
 
 XDMF syntax restricted to what both ParaView readers (legacy Xdmf2 "XDMF Reader" and the "Xdmf3
 Reader") accept: ``Grid CollectionType="Temporal"`` of ``Uniform`` grids, each with ``<Time>``,
@@ -12,10 +12,9 @@ Scalar, (N, 2) and (N, 3) Vector, (N, 9) Tensor, other (N, k) Matrix; higher ran
 Heavy data is referenced relative to the XDMF: ``frames/<name>_000123.h5:/position``.
 """
 
-import os
 from xml.sax.saxutils import escape, quoteattr
 
-import numpy as np
+from sph2mpi.io import layout
 
 #: numpy dtype name -> (XDMF NumberType, Precision), understood by Xdmf2 and Xdmf3
 NUMBER = {
@@ -26,35 +25,33 @@ NUMBER = {
 }
 
 
-def _item(href, shape, dtype, name):
-    ntype, prec = NUMBER[np.dtype(dtype).name]
-    return (f'<DataItem Dimensions="{" ".join(map(str, shape))}" NumberType="{ntype}" '
+def _item(href, d, name):
+    ntype, prec = NUMBER[d.dtype.name]
+    return (f'<DataItem Dimensions="{" ".join(map(str, d.shape))}" NumberType="{ntype}" '
             f'Precision="{prec}" Format="HDF">{escape(href)}:/{name}</DataItem>')
 
 
-def grid(index, time, href, datasets):
-    """The ``<Grid>`` text of one frame.
-
-    ``href``: the frame file relative to the XDMF; ``datasets``: ``{name: (shape, dtype)}`` of
-    its datasets, with ``position`` (N, 2) and ``polyvertex`` (N,) among them.
-    """
-    n = datasets["position"][0][0]
+def grid(name, index, f):
+    """The ``<Grid>`` text of frame ``index`` of run ``name``, its frame file open as ``f``."""
+    href = layout.frame_path("", name, index)
+    sets = {k: d for k, d in f.items() if hasattr(d, "dtype")}          # datasets, not groups
     lines = [f'    <Grid Name="frame_{index:06d}" GridType="Uniform">',
-             f'      <Time Value="{float(time)!r}"/>',
-             f'      <Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1">',
-             f'        {_item(href, *datasets["polyvertex"], "polyvertex")}',
+             f'      <Time Value="{float(f.attrs["time"])!r}"/>',
+             f'      <Topology TopologyType="Polyvertex" NumberOfElements="{len(sets["position"])}"'
+             ' NodesPerElement="1">',
+             f'        {_item(href, sets["polyvertex"], "polyvertex")}',
              '      </Topology>',
              '      <Geometry GeometryType="XY">',
-             f'        {_item(href, *datasets["position"], "position")}',
+             f'        {_item(href, sets["position"], "position")}',
              '      </Geometry>']
-    for name in sorted(datasets):          # name order: a resume rebuilds the same text
-        shape, dtype = datasets[name]
-        if name in ("position", "polyvertex") or len(shape) > 2:
+    for key in sorted(sets):               # name order: a resume rebuilds the same text
+        shape = sets[key].shape
+        if key in ("position", "polyvertex") or len(shape) > 2:
             continue
         kind = "Scalar" if len(shape) == 1 else {2: "Vector", 3: "Vector", 9: "Tensor"}.get(
             shape[1], "Matrix")
-        lines += [f'      <Attribute Name={quoteattr(name)} AttributeType="{kind}" Center="Node">',
-                  f'        {_item(href, shape, dtype, name)}',
+        lines += [f'      <Attribute Name={quoteattr(key)} AttributeType="{kind}" Center="Node">',
+                  f'        {_item(href, sets[key], key)}',
                   '      </Attribute>']
     return "\n".join(lines + ['    </Grid>']) + "\n"
 
@@ -64,7 +61,4 @@ def write(path, name, grids):
     text = ('<?xml version="1.0" encoding="utf-8"?>\n<Xdmf Version="3.0">\n  <Domain>\n'
             f'   <Grid Name={quoteattr(name)} GridType="Collection" CollectionType="Temporal">\n'
             + "".join(grids) + '   </Grid>\n  </Domain>\n</Xdmf>\n')
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    layout.replace_text(path, text)
