@@ -35,7 +35,7 @@ _RESERVED_ATTRS = _PER_FRAME | {"case", "sph2mpi_version", "gauge_names", "gauge
 _ATTR_BYTES_MAX = 64000                 # an HDF5 attribute message is at most 64 KiB
 
 
-class RunWriter:
+class RunWriter(contextlib.AbstractContextManager):
     """Writes a run's frame files, XDMF index and gauge CSV (a context manager, or :meth:`close`).
 
     ``directory`` (created if needed) and ``name``: where; a new writer replaces an existing run
@@ -67,12 +67,10 @@ class RunWriter:
     def resume(cls, directory, name, last=None, fsync=True):
         """Continue run ``name`` in ``directory`` after its frame ``last`` (default: its last one).
 
-        In this order: the XDMF is rebuilt from the frame files kept, frame files after ``last``
-        (the highest first) and leftover tmp files are removed, the gauge CSV is cut back to the
-        last kept frame's time (the restarted run recomputes later samples). Run attributes,
-        gauges and compression come from that frame file. A resume killed at any point can be run
-        again. ValueError naming the path: no frame file (``last``), not a frame file, a CSV
-        header other than the gauges'.
+        Run attributes, gauges and compression come from that frame file; the later frame files
+        go and the gauge CSV is cut back to its time (:meth:`_start`). A resume killed at any
+        point can be run again. ValueError naming the path: no frame file (``last``), not a frame
+        file, a CSV header other than the gauges'.
         """
         self = cls.__new__(cls)
         self._setup(directory, name, fsync)
@@ -108,10 +106,11 @@ class RunWriter:
         self.removed_frames, self._grids, self._closed = [], [], False
 
     def _start(self, drop, cut=False):
-        """Write the XDMF of the frames kept, then remove the frame files ``drop`` (``[(index,
-        path)]``, the highest first) and tmp leftovers; open the CSV, ``cut`` after the last frame."""
+        """In this order: write the XDMF of the frames kept, remove the frame files ``drop``
+        (the highest first) and tmp leftovers, ``cut`` the CSV after the last frame, open it."""
         xdmf.write(self.xdmf_path, self.name, self._grids)   # it never lists a frame about to go
-        for path in [p for _, p in drop[::-1]] + layout.leftovers(self.directory, self.name):
+        gone = drop[::-1] + layout.frames_of(self.directory, self.name, tmp=True)
+        for path in [p for _, p in gone] + [self.xdmf_path + ".tmp", self.csv_path + ".tmp"]:
             with contextlib.suppress(FileNotFoundError):
                 os.remove(path)
         if cut:
@@ -121,11 +120,10 @@ class RunWriter:
     def write_frame(self, time, step, fields, attrs=None):
         """Write one frame file, then the XDMF; returns the frame's index.
 
-        ``fields``: arrays with first axis N: real numbers, integers or bools, ``position`` (N, 2)
-        float among them. ``attrs``: frame attributes (the frame's ``"attrs"`` when read): str,
-        int, float, bool or numeric arrays up to 64000 bytes. Bad input is a ValueError naming
-        it, before anything is written; if writing fails, the tmp file is removed and the writer
-        stays usable.
+        ``fields``: arrays with first axis N (numbers or bools), ``position`` (N, 2) float among
+        them. ``attrs``: the frame's ``"attrs"`` when read back: str, numbers, numeric arrays of
+        at most 64000 bytes; no run attribute's name. Bad input is a ValueError naming it, before
+        anything is written; if writing fails, the tmp file is removed and the writer stays usable.
         """
         self._check_open()
         arrays, n = _check_fields(fields)
@@ -169,9 +167,6 @@ class RunWriter:
         self._csv.close()
         self._closed = True
 
-    def __enter__(self):
-        return self
-
     def __exit__(self, *exc):
         self.close()
 
@@ -194,14 +189,11 @@ def frame_files(path):
 
 
 def read_frames(path, last=False):
-    """The frames of a run, in order: ``[{"time", "step", "attrs", <field>: ndarray}, ...]``.
-
-    ``path``: the run directory (``runs/NAME``), its ``NAME.xdmf``, or one frame file (that
-    frame alone, :func:`frame_files`); ``last``: read the last frame file only. Bool fields come
-    back as bool; ``"attrs"`` are the frame attributes (numpy scalars as Python scalars).
-    FileNotFoundError naming the path when there is no such path or no frame file; ValueError
-    for a path that names no run, or a file that is not a sph2mpi frame file.
-    """
+    """The frames of the run ``path`` names (:func:`frame_files`), or (``last``) its last one:
+    ``[{"time", "step", "attrs", <field>: ndarray}, ...]``, bools as bool, ``"attrs"`` the frame
+    attributes (numpy scalars as Python scalars). FileNotFoundError naming the path when there is
+    no such path or no frame file; ValueError for a path that names no run or a file that is not
+    a sph2mpi frame file."""
     files = frame_files(path)
     return [_read_frame(p) for p in (files[-1:] if last else files)]
 

@@ -47,15 +47,9 @@ def _matches(directory):
             if m and bool(m[1]) == bool(m[4])]
 
 
-def frames_of(directory, name):
-    """``[(index, path), ...]`` of run ``name``'s frame files, in index order."""
-    return sorted((i, p) for n, i, tmp, p in _matches(directory) if n == name and not tmp)
-
-
-def leftovers(directory, name):
-    """The tmp files a killed writer of run ``name`` may have left (not all need exist)."""
-    return [p for n, _, tmp, p in _matches(directory) if n == name and tmp] + [
-        xdmf_path(directory, name) + ".tmp", csv_path(directory, name) + ".tmp"]
+def frames_of(directory, name, tmp=False):
+    """``[(index, path), ...]`` of run ``name``'s frame files (or ``tmp`` files), in order."""
+    return sorted((i, p) for n, i, t, p in _matches(directory) if n == name and t == tmp)
 
 
 def locate(path):

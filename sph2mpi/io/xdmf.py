@@ -34,7 +34,7 @@ def _item(href, d, name):
 def grid(name, index, f):
     """The ``<Grid>`` text of frame ``index`` of run ``name``, its frame file open as ``f``."""
     href = layout.frame_path("", name, index)
-    sets = {k: d for k, d in f.items() if hasattr(d, "dtype")}          # datasets, not groups
+    sets = {k: d for k, d in f.items() if hasattr(d, "shape")}       # datasets, not groups, types
     lines = [f'    <Grid Name="frame_{index:06d}" GridType="Uniform">',
              f'      <Time Value="{float(f.attrs["time"])!r}"/>',
              f'      <Topology TopologyType="Polyvertex" NumberOfElements="{len(sets["position"])}"'
