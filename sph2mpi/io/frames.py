@@ -121,9 +121,10 @@ class RunWriter(contextlib.AbstractContextManager):
         """Write one frame file, then the XDMF; returns the frame's index.
 
         ``fields``: arrays with first axis N (numbers or bools), ``position`` (N, 2) float among
-        them. ``attrs``: the frame's ``"attrs"`` when read back: str, numbers, numeric arrays of
-        at most 64000 bytes; no run attribute's name. Bad input is a ValueError naming it, before
-        anything is written; if writing fails, the tmp file is removed and the writer stays usable.
+        them, none named ``time``, ``step``, ``attrs`` or ``polyvertex``. ``attrs``: the frame's
+        ``"attrs"`` when read back: str, numbers or numeric arrays of at most 64000 bytes, under
+        no reserved or run attribute's name. Bad input is a ValueError naming it, before anything
+        is written; if writing fails, the tmp file is removed and the writer stays usable.
         """
         self._check_open()
         arrays, n = _check_fields(fields)
@@ -245,7 +246,7 @@ def _check_attrs(attrs, reserved, what, text_arrays=True):
             out[key] = value
             continue
         arr = np.asarray(value) if isinstance(value, (list, tuple, np.ndarray)) else None
-        if arr is None or arr.dtype.kind not in "biuf" + "U" * text_arrays:
+        if arr is None or arr.dtype.kind not in "biuf" + ("U" if text_arrays else ""):
             raise ValueError(f"{what} {key!r}: unsupported value of type {type(value).__name__}")
         if arr.dtype.kind != "U" and arr.nbytes > _ATTR_BYTES_MAX:
             raise ValueError(f"{what} {key!r}: {arr.nbytes} bytes, more than an HDF5 attribute "
