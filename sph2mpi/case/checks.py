@@ -20,7 +20,7 @@ SIGMA_SLOPE_MAX = 1.0
 BYTES_PER_PARTICLE = 5.6e3
 
 
-def check_case(case) -> None:
+def check_case(case):
     d, dx = case.domain, case.resolution.dx
     bed = case.transform.build_bottom()
     spans = []
@@ -68,6 +68,7 @@ def check_case(case) -> None:
             refuse(f"output.probes[{i}].z", "probe below the bed or above domain.z_top", got=probe.z,
                    allowed=f"bed {h:g} <= z <= {d.z_top:g}")
     _check_memory(case)
+    return case
 
 
 def _check_sigma(spec, domain, dx, regions):

@@ -9,7 +9,9 @@ import yaml
 
 from sph2mpi.case.errors import bounds, strip
 from sph2mpi.case.loading import MERGE_RULES
-from sph2mpi.case.schema import SOLVER_DEFAULTS, Case, plain
+from pydantic_core import to_jsonable_python
+
+from sph2mpi.case.schema import SOLVER_DEFAULTS, Case
 
 HEADER = ("sph2mpi default case: every key, what it is, its unit and its allowed values (generated from "
           "sph2mpi/case/schema.py).\n\n" + MERGE_RULES + "\nUnits: SI. Lengths are metres in REAL space "
@@ -46,7 +48,7 @@ def _line(out, pad, code, comment, above=False):
 
 
 def _value(v) -> str:
-    return yaml.safe_dump(plain(v), default_flow_style=True, width=10_000).removesuffix("\n...\n").strip()
+    return yaml.safe_dump(to_jsonable_python(v), default_flow_style=True, width=10_000).removesuffix("\n...\n").strip()
 
 
 def _emit(obj, out, pad="", head=None):

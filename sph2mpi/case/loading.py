@@ -14,7 +14,7 @@ import yaml
 from pydantic import TypeAdapter, ValidationError
 
 from sph2mpi.case.errors import CaseError, fail, join, translate
-from sph2mpi.case.schema import Case, option_value, plain
+from sph2mpi.case.schema import Case, option_value
 
 MERGE_RULES = """\
 A case file holds only the keys it changes; it is merged over this file:
@@ -182,7 +182,7 @@ def dotted_overrides(pairs) -> dict:
 
 
 _ADAPTER = TypeAdapter(Case)
-_DEFAULT = plain(Case())
+_DEFAULT = Case().to_dict()
 
 
 def parse_case(source: str | os.PathLike | Mapping, quick: bool = False,

@@ -12,10 +12,10 @@ import math
 import re
 from pathlib import Path
 from types import MappingProxyType
-from typing import Annotated, Any, ClassVar, Literal, Mapping
+from typing import Annotated, Any, ClassVar, Literal, Mapping, TypeVar
 
-from pydantic import AfterValidator, ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StrictStr
-from pydantic import model_validator
+from pydantic import (AfterValidator, ConfigDict, Field, PlainSerializer, StrictBool, StrictFloat, StrictInt,
+                      StrictStr, model_serializer, model_validator)
 from pydantic.dataclasses import dataclass
 
 from sph2mpi.case.checks import check_case
@@ -36,15 +36,21 @@ from sph2mpi.scene.waves import WAVES
 section = dataclass(frozen=True, config=ConfigDict(extra="forbid", allow_inf_nan=False))
 Real, Int, Bool = StrictFloat, StrictInt, StrictBool          # ints count as reals; bools as neither
 Name = Annotated[StrictStr, Field(pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")]
-ReadOnly = AfterValidator(MappingProxyType)
+V = TypeVar("V")
+ReadOnly = Annotated[Mapping[str, V], AfterValidator(MappingProxyType), PlainSerializer(dict)]
+
+
+def key(default, description, **constraints) -> Any:
+    """A key: its default (``...``: none, the key is required), its description, bounds and title."""
+    return Field(default, description=description, **constraints)
+
+
+def sub(cls, description) -> Any:
+    return Field(default_factory=cls, description=description)
 
 
 def one_of(names) -> Any:
     return Literal[tuple(names)]
-
-
-def sub(cls, description):
-    return Field(default_factory=cls, description=description)
 
 
 def _unique(values):
@@ -56,11 +62,11 @@ def _unique(values):
 
 @section
 class Domain:
-    x_min: Real = Field(0.0, description="real x [m] of the left side wall (its dummy columns lie at x < x_min)")
-    x_max: Real = Field(0.5, description="real x [m] of the right side wall; > x_min")
-    z_top: Real = Field(0.5, description="real height [m] of the side-wall dummy columns (METHOD.md §6.1); "
-                        "above every fluid level")
-    wall_source: one_of(WALL_SOURCES) = Field("copy", title="wall source velocity", description=(
+    x_min: Real = key(0.0, "real x [m] of the left side wall (its dummy columns lie at x < x_min)")
+    x_max: Real = key(0.5, "real x [m] of the right side wall; > x_min")
+    z_top: Real = key(0.5, "real height [m] of the side-wall dummy columns (METHOD.md §6.1); above every "
+                      "fluid level")
+    wall_source: one_of(WALL_SOURCES) = key("copy", title="wall source velocity", description=(
         "the wall dummies' velocity in the PPE source's divergence (METHOD.md §5 steps 6-7): the Shepard "
         "copy of v* (note A), or impermeable: that copy with the wall-normal part of the flow v^N mirrored"))
 
@@ -73,13 +79,13 @@ class Domain:
 
 @section
 class Resolution:
-    dx: Real = Field(0.01, gt=0, description="particle spacing [m] in ANALYSIS space (METHOD.md §4.1); "
-                     "the real vertical spacing is dx/alpha")
-    kernel: one_of(KERNELS) = Field("wendland_c2", description="smoothing kernel (" + "; ".join(
+    dx: Real = key(0.01, "particle spacing [m] in ANALYSIS space (METHOD.md §4.1); the real vertical "
+                   "spacing is dx/alpha", gt=0)
+    kernel: one_of(KERNELS) = key("wendland_c2", "smoothing kernel (" + "; ".join(
         f"{k}: h = {v.h_ratio:g} dx, support {v.support:g} h" for k, v in KERNELS.items()) + ")")
-    h_ratio: Real | None = Field(None, gt=0, description="h = h_ratio dx; null = the kernel's own ratio")
-    wall_layers: Int | None = Field(None, ge=1, description="dummy layers behind every wall (METHOD.md "
-                                    "§6.1); null = ceil(support radius / dx)")
+    h_ratio: Real | None = key(None, "h = h_ratio dx; null = the kernel's own ratio", gt=0)
+    wall_layers: Int | None = key(None, "dummy layers behind every wall (METHOD.md §6.1); null = "
+                                  "ceil(support radius / dx)", ge=1)
 
     @property
     def smoothing_length(self) -> float:
@@ -94,21 +100,21 @@ class Resolution:
         return max(1, math.ceil(KERNELS[self.kernel].support_radius(self.smoothing_length) / self.dx - 1e-9))
 
 
-def _param(value, key, lists):
+def _param(value, name, lists):
     """A transform/bottom parameter: a number, or (``lists``) a nested list of numbers -> tuple."""
     if lists and isinstance(value, (list, tuple)):
-        return tuple(_param(v, f"{key}[{i}]", lists) for i, v in enumerate(value))
+        return tuple(_param(v, f"{name}[{i}]", lists) for i, v in enumerate(value))
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        refuse(key, "must be a number", got=value)
+        refuse(name, "must be a number", got=value)
     if not math.isfinite(value):
-        refuse(key, "must be finite", got=float(value))
+        refuse(name, "must be finite", got=float(value))
     return float(value)
 
 
 class _Kind:
-    """A section ``{kind: ..., **parameters}``; the parameters are checked by sph2mpi.core's builders,
-    whose ValueError (``"<param> must be > 0, got -1.0"``, ``"... parameter(s) '<param>' ..."``)
-    is turned into an error naming that key."""
+    """A section ``{kind: ..., **parameters}``, stored as ``kind`` and ``params`` and written back flat.
+    The parameters are checked by sph2mpi.core's builders, whose ValueError (``"<param> must be > 0,
+    got -1.0"``, ``"... parameter(s) '<param>' ..."``) is turned into an error naming that key."""
 
     KEYS: ClassVar[str] = "kind and the kind's parameters"
 
@@ -119,10 +125,12 @@ class _Kind:
             return data
         if "kind" not in data:
             refuse("kind", "missing required key", allowed=list(cls.REGISTRY))
-        params = {k: _param(v, k, cls.REGISTRY is BOTTOMS) for k, v in data.items() if k not in ("kind", "bottom")}
-        return {"kind": data["kind"], "params": params, **({"bottom": data["bottom"]} if "bottom" in data else {})}
+        keep = {k: v for k, v in data.items() if k in ("kind", "bottom")}
+        return {**keep, "params": {k: _param(v, k, cls.REGISTRY is BOTTOMS) for k, v in data.items()
+                                   if k not in keep}}
 
-    def _built(self):
+    @model_validator(mode="after")
+    def _check(self):
         try:
             self.build()
         except ValueError as exc:
@@ -134,27 +142,22 @@ class _Kind:
             refuse(m[1] if m else "", str(exc))
         return self
 
+    @model_serializer(mode="wrap")
+    def _flat(self, handler):
+        data = handler(self)
+        return {"kind": data.pop("kind"), **data.pop("params"), **data}
+
 
 @section
 class BottomSpec(_Kind):
     REGISTRY: ClassVar = BOTTOMS
-    kind: one_of(BOTTOMS) = Field("flat", title="bottom kind", description=(
+    kind: one_of(BOTTOMS) = key("flat", title="bottom kind", description=(
         "bed profile h(x) [m, real z] (METHOD.md §3.5, eq. 28) and its parameters [m]: flat: z0; cosine: R, "
         "Lx (h = R cos(2 pi x / Lx)); piecewise_linear: points [[x, h], ...] (x increasing), smooth_width "
         "(half-width of the C2 smoothing of each kink); tabulated: x [...], h [...] (cubic spline)"))
-    params: Annotated[Mapping[str, Any], ReadOnly] = Field(default_factory=lambda: MappingProxyType({"z0": 0.0}))
-
-    @model_validator(mode="after")
-    def _check(self):
-        return self._built()
-
-    @property
-    def is_flat_at_zero(self) -> bool:
-        """True for the flat bed at ``z = 0`` of the identity and ellipsoidal transforms."""
-        return self.kind == "flat" and self.params.get("z0", 0.0) == 0.0
+    params: ReadOnly[Any] = Field(default_factory=lambda: MappingProxyType({"z0": 0.0}))
 
     def build(self) -> Bottom:
-        """The :class:`sph2mpi.core.bottoms.Bottom` (``make_bottom(kind, **params)``)."""
         return make_bottom(self.kind, **self.params)
 
 
@@ -162,49 +165,49 @@ class BottomSpec(_Kind):
 class TransformSpec(_Kind):
     REGISTRY: ClassVar = TRANSFORMS
     KEYS: ClassVar[str] = "kind, bottom and the kind's parameters"
-    kind: one_of(TRANSFORMS) = Field("identity", title="transform kind", description=(
+    kind: one_of(TRANSFORMS) = key("identity", title="transform kind", description=(
         "vertical map z_hat = alpha(x) z + beta(x) (METHOD.md §3.5, §8), its parameters beside kind: identity; "
         "ellipsoidal: alpha (or H_hat, H [m]: alpha = H_hat/H); bottom_fitted (beta = -h); "
         "bottom_fitted_ellipsoidal: as ellipsoidal, beta = -alpha h; sigma: eta0 (still level), H_hat (its "
         "z_hat), D_min (the map's smallest depth) [m]. bottom_fitted* and sigma use bottom"))
-    params: Annotated[Mapping[str, Any], ReadOnly] = Field(default_factory=lambda: MappingProxyType({}))
+    params: ReadOnly[Any] = Field(default_factory=lambda: MappingProxyType({}))
     bottom: BottomSpec = sub(BottomSpec, "the bed; identity and ellipsoidal: flat at z = 0 only")
 
     @model_validator(mode="after")
     def _check(self):
-        if not TRANSFORMS[self.kind].needs_bottom and not self.bottom.is_flat_at_zero:
+        bed = self.bottom
+        if not TRANSFORMS[self.kind].needs_bottom and (bed.kind, bed.params.get("z0", 0.0)) != ("flat", 0.0):
             shaped = [k for k, c in TRANSFORMS.items() if c.needs_bottom]
             refuse("bottom", f"transform {self.kind!r} has a flat bed at z = 0; use "
                    f"{', '.join(shaped[:-1])} or {shaped[-1]} for a shaped bottom",
-                   got={"kind": self.bottom.kind, **self.bottom.params})
-        return self._built()
+                   got={"kind": bed.kind, **bed.params})
+        return _Kind._check(self)
 
     def build_bottom(self) -> Bottom:
         """The real bed ``h(x)`` (``Flat(0)`` for identity and ellipsoidal)."""
         return self.bottom.build()
 
     def build(self) -> Transform:
-        """The :class:`sph2mpi.core.transforms.Transform` (the bed is passed only if the kind uses one)."""
         bottom = self.build_bottom() if TRANSFORMS[self.kind].needs_bottom else None
         return make_transform(self.kind, bottom=bottom, **self.params)
 
 
 @section
 class Wave:
-    kind: one_of(WAVES) = Field("none", title="wave", description="initial wave (sph2mpi.scene.waves); "
-                                "solitary needs height and x0")
-    height: Real | None = Field(None, gt=0, description="crest height [m] above the level")
-    x0: Real | None = Field(None, description="real x [m] of the crest at t = 0, inside the region")
-    direction: Int = Field(1, ge=-1, le=1, description="1: the wave moves towards +x; -1: towards -x")
-    rows: one_of(ROW_LAYOUTS) = Field("displaced", title="wave row layout", description=(
+    kind: one_of(WAVES) = key("none", "initial wave (sph2mpi.scene.waves); solitary needs height and x0",
+                              title="wave")
+    height: Real | None = key(None, "crest height [m] above the level", gt=0)
+    x0: Real | None = key(None, "real x [m] of the crest at t = 0, inside the region")
+    direction: Int = key(1, "1: the wave moves towards +x; -1: towards -x", ge=-1, le=1)
+    rows: one_of(ROW_LAYOUTS) = key("displaced", title="wave row layout", description=(
         "the columns under the wave (sph2mpi.scene.layout): the still particles displaced, rows of dx "
         "filled up to the surface, or the still row count stretched to it"))
 
     @model_validator(mode="after")
     def _check(self):
-        for key in ("height", "x0") if self.kind != "none" else ():
-            if getattr(self, key) is None:
-                refuse(key, f"required by wave kind {self.kind!r}")
+        for name in ("height", "x0") if self.kind != "none" else ():
+            if getattr(self, name) is None:
+                refuse(name, f"required by wave kind {self.kind!r}")
         if self.kind != "none" and self.direction == 0:
             refuse("direction", "must be 1 (towards +x) or -1", got=0)
         return self
@@ -212,9 +215,9 @@ class Wave:
 
 @section
 class FluidRegion:
-    x: tuple[Real, Real] = Field(description="[x0, x1], real [m], x0 < x1, inside the domain")
-    level: Real = Field(description="real z [m] of the still surface: above the bed somewhere, below z_top")
-    velocity: tuple[Real, Real] = Field((0.0, 0.0), description="initial real velocity (u, w) [m/s]")
+    x: tuple[Real, Real] = key(..., "[x0, x1], real [m], x0 < x1, inside the domain")
+    level: Real = key(..., "real z [m] of the still surface: above the bed somewhere, below z_top")
+    velocity: tuple[Real, Real] = key((0.0, 0.0), "initial real velocity (u, w) [m/s]")
     wave: Wave = sub(Wave, "an initial wave on the region")
 
     @model_validator(mode="after")
@@ -226,19 +229,19 @@ class FluidRegion:
 
 @section
 class Physics:
-    rho: Real = Field(1000.0, gt=0, description="reference density rho0 [kg/m^3]")
-    nu: Real = Field(1.0e-6, ge=0, description="kinematic viscosity [m^2/s]")
-    gravity: Real = Field(9.81, ge=0, description="gravitational acceleration g [m/s^2], pointing to -z")
+    rho: Real = key(1000.0, "reference density rho0 [kg/m^3]", gt=0)
+    nu: Real = key(1.0e-6, "kinematic viscosity [m^2/s]", ge=0)
+    gravity: Real = key(9.81, "gravitational acceleration g [m/s^2], pointing to -z", ge=0)
 
 
 @section
 class FreeSurface:
-    threshold: Real = Field(1.7, gt=0, lt=2, description="d < threshold: free-surface particle (Dirichlet)")
-    splash: Real = Field(0.4, ge=0, description="d < splash: splash particle (p = 0, no SPH(2)); < threshold")
-    min_neighbors: Int = Field(8, ge=0, description="fewer neighbours than this: splash particle")
-    scan: Bool = Field(False, description="confirm each candidate by a real-space scan of the cone of 45 "
-                       "degrees around its outward normal (Marrone et al. 2010)")
-    pressure: one_of(SURFACE_PRESSURES) = Field("zero", title="free-surface pressure", description=(
+    threshold: Real = key(1.7, "d < threshold: free-surface particle (Dirichlet)", gt=0, lt=2)
+    splash: Real = key(0.4, "d < splash: splash particle (p = 0, no SPH(2)); < threshold", ge=0)
+    min_neighbors: Int = key(8, "fewer neighbours than this: splash particle", ge=0)
+    scan: Bool = key(False, "confirm each candidate by a real-space scan of the cone of 45 degrees around "
+                     "its outward normal (Marrone et al. 2010)")
+    pressure: one_of(SURFACE_PRESSURES) = key("zero", title="free-surface pressure", description=(
         "Dirichlet value of the free-surface particles: 0 (the seed's), rho g dx / (2 alpha), or rho g V / "
         "(2 dx) with V their real volume (sph2mpi.isph.free_surface)"))
 
@@ -251,34 +254,34 @@ class FreeSurface:
 
 @section
 class OPS:
-    enabled: Bool = Field(False, description="run OPS every step")
-    A: Real = Field(2.0, gt=0, description="diffusion coefficient, D = A h |v_hat| dt")
-    max_shift: Real = Field(0.1, gt=0, le=0.5, description="limiter |delta r_hat| <= max_shift dx [dx]")
-    R: Real = Field(0.2, ge=0, description="tensile-correction amplitude")
-    n: Int = Field(4, ge=1, description="tensile-correction exponent")
-    velocity_correction: Bool = Field(False, description="v += (dr_hat . grad_hat) v after each shift")
+    enabled: Bool = key(False, "run OPS every step")
+    A: Real = key(2.0, "diffusion coefficient, D = A h |v_hat| dt", gt=0)
+    max_shift: Real = key(0.1, "limiter |delta r_hat| <= max_shift dx [dx]", gt=0, le=0.5)
+    R: Real = key(0.2, "tensile-correction amplitude", ge=0)
+    n: Int = key(4, "tensile-correction exponent", ge=1)
+    velocity_correction: Bool = key(False, "v += (dr_hat . grad_hat) v after each shift")
 
 
 @section
 class DS:
-    enabled: Bool = Field(False, description="run DS every step")
-    d_ds: Real = Field(0.8, gt=0, lt=1, description="minimum pair distance restored [dx]")
+    enabled: Bool = key(False, "run DS every step")
+    d_ds: Real = key(0.8, "minimum pair distance restored [dx]", gt=0, lt=1)
 
 
 @section
 class XSPH:
-    enabled: Bool = Field(False, description="run XSPH every step")
-    epsilon: Real = Field(0.05, ge=0, le=0.5, description="XSPH coefficient")
-    target: one_of(XSPH_TARGETS) = Field("velocity", title="XSPH target", description="what is smoothed: "
-                                         "the stored velocity, or only the advection velocity")
-    walls: one_of(XSPH_WALLS) = Field("none", title="XSPH walls", description="what the wall dummies add: "
-                                      "nothing, or the mirrored (no-slip) velocity")
+    enabled: Bool = key(False, "run XSPH every step")
+    epsilon: Real = key(0.05, "XSPH coefficient", ge=0, le=0.5)
+    target: one_of(XSPH_TARGETS) = key("velocity", "what is smoothed: the stored velocity, or only the "
+                                       "advection velocity", title="XSPH target")
+    walls: one_of(XSPH_WALLS) = key("none", "what the wall dummies add: nothing, or the mirrored (no-slip) "
+                                    "velocity", title="XSPH walls")
 
 
 @section
 class Stabilisation:
-    gamma: Real = Field(0.0, ge=0, lt=1, description="density relaxation of the PPE source, gamma rho0 "
-                        "(1 - n/n0) / dt^2 (METHOD.md §5.1); 0 = off")
+    gamma: Real = key(0.0, "density relaxation of the PPE source, gamma rho0 (1 - n/n0) / dt^2 (METHOD.md "
+                      "§5.1); 0 = off", ge=0, lt=1)
     ops: OPS = sub(OPS, "optimized particle shifting in analysis space (METHOD.md §7.1)")
     ds: DS = sub(DS, "dynamic stabilisation, pairwise repulsion (METHOD.md §7.2)")
     xsph: XSPH = sub(XSPH, "XSPH velocity smoothing (METHOD.md §7.3)")
@@ -286,59 +289,59 @@ class Stabilisation:
 
 @section
 class Time:
-    end: Real = Field(1.0, ge=0, description="end time [s]")
-    cfl: Real = Field(0.1, gt=0, le=1, description="C_CFL in dt <= C_CFL dx / max|v_hat|")
-    viscous: Real = Field(0.125, gt=0, le=1, description="coefficient of dx^2 / (nu max(alpha^2 + s^2))")
-    gravity_wave: Real = Field(0.25, gt=0, le=1, description="coefficient of sqrt(h / (alpha_max g))")
-    dt_max: Real = Field(5.0e-4, gt=0, description="largest dt [s]")
-    fixed_dt: Bool = Field(False, description="true: dt = dt_max every step; false: adaptive")
+    end: Real = key(1.0, "end time [s]", ge=0)
+    cfl: Real = key(0.1, "C_CFL in dt <= C_CFL dx / max|v_hat|", gt=0, le=1)
+    viscous: Real = key(0.125, "coefficient of dx^2 / (nu max(alpha^2 + s^2))", gt=0, le=1)
+    gravity_wave: Real = key(0.25, "coefficient of sqrt(h / (alpha_max g))", gt=0, le=1)
+    dt_max: Real = key(5.0e-4, "largest dt [s]", gt=0)
+    fixed_dt: Bool = key(False, "true: dt = dt_max every step; false: adaptive")
 
 
 @section
 class Gauge:
-    name: Name = Field(title="gauge name", description="unique over gauges and probes")
-    x: Real = Field(description="real x [m], strictly inside the domain")
+    name: Name = key(..., "unique over gauges and probes", title="gauge name")
+    x: Real = key(..., "real x [m], strictly inside the domain")
 
 
 @section
 class Probe:
-    name: Name = Field(title="probe name", description="unique over gauges and probes")
-    x: Real = Field(description="real x [m], inside the domain (a wall sensor: on the wall)")
-    z: Real = Field(description="real z [m], between the bed and domain.z_top")
+    name: Name = key(..., "unique over gauges and probes", title="probe name")
+    x: Real = key(..., "real x [m], inside the domain (a wall sensor: on the wall)")
+    z: Real = key(..., "real z [m], between the bed and domain.z_top")
 
 
 @section
 class Parallel:
-    rebalance_every: Int = Field(50, ge=1, description="steps between load-balance checks")
-    max_imbalance: Real = Field(0.1, ge=0, description="rebalance above this max/mean - 1 of fluid counts")
+    rebalance_every: Int = key(50, "steps between load-balance checks", ge=1)
+    max_imbalance: Real = key(0.1, "rebalance above this max/mean - 1 of fluid counts", ge=0)
 
 
 @section
 class Output:
-    directory: StrictStr = Field("runs/{name}", description="output directory; \"{name}\": the case name")
-    interval: Real = Field(0.1, gt=0, description="simulated time between frames [s]")
-    fields: Annotated[tuple[one_of(OUTPUT_FIELDS), ...], AfterValidator(_unique)] = Field(
-        ("position", "velocity", "pressure", "kind", "id"), title="output field",
-        description="particle fields of every frame, each at most once")
-    gauges: tuple[Gauge, ...] = Field((), description="water-level gauges, e.g. [{name: centre, x: 0.25}]")
-    probes: tuple[Probe, ...] = Field((), description="pressure probes (Shepard interpolation; nan where "
-                                      "< 10 % of a support is fluid), e.g. [{name: P1, x: 1.61, z: 0.003}]")
-    gauge_interval: Real | None = Field(None, gt=0, description="time between gauge samples [s]; null = every step")
-    gauge_estimator: one_of(GAUGE_ESTIMATORS) = Field("highest", description=(
+    directory: StrictStr = key("runs/{name}", "output directory; \"{name}\": the case name")
+    interval: Real = key(0.1, "simulated time between frames [s]", gt=0)
+    fields: Annotated[tuple[one_of(OUTPUT_FIELDS), ...], AfterValidator(_unique)] = key(
+        ("position", "velocity", "pressure", "kind", "id"), "particle fields of every frame, each at most once",
+        title="output field")
+    gauges: tuple[Gauge, ...] = key((), "water-level gauges, e.g. [{name: centre, x: 0.25}]")
+    probes: tuple[Probe, ...] = key((), "pressure probes (Shepard interpolation; nan where < 10 % of a "
+                                    "support is fluid), e.g. [{name: P1, x: 1.61, z: 0.003}]")
+    gauge_interval: Real | None = key(None, "time between gauge samples [s]; null = every step", gt=0)
+    gauge_estimator: one_of(GAUGE_ESTIMATORS) = key("highest", (
         "how a gauge reads the water level (sph2mpi.io.diagnostics): the highest fluid particle with 5 fluid "
         "neighbours + dx/(2 alpha), the top of the column on the bed, where the kernel sum reaches 1/2 on the "
         "gauge's line, or the fluid volume over it as a depth"))
-    progress_interval: Real = Field(1.0, ge=0, description="wall-clock seconds between progress lines")
+    progress_interval: Real = key(1.0, "wall-clock seconds between progress lines", ge=0)
 
     @model_validator(mode="after")
     def _check(self):
-        keys = [f"gauges[{i}]" for i in range(len(self.gauges))] + [f"probes[{i}]" for i in range(len(self.probes))]
-        names = [g.name for g in self.gauges + self.probes]
-        for k, (key, name) in enumerate(zip(keys, names)):
+        named = [(f"{kind}[{i}].name", item.name) for kind in ("gauges", "probes")
+                 for i, item in enumerate(getattr(self, kind))]
+        for k, (path, name) in enumerate(named):
             if name == "time":
-                refuse(f"{key}.name", "'time' is reserved for the time column", got=name)
-            if name in names[:k]:
-                refuse(f"{key}.name", "duplicate name (gauges and probes share the gauge CSV)", got=name)
+                refuse(path, "'time' is reserved for the time column", got=name)
+            if name in [n for _, n in named[:k]]:
+                refuse(path, "duplicate name (gauges and probes share the gauge CSV)", got=name)
         return self
 
 
@@ -361,53 +364,39 @@ class Case:
     """A validated case; build it with :func:`sph2mpi.case.parse_case` (``Case()`` is the default case).
     ``source``: the merged case as YAML text, for provenance (not compared by ``==``)."""
 
-    name: Name = Field("case", title="case name", description="the case's name, \"{name}\" in output.directory")
+    name: Name = key("case", "the case's name, \"{name}\" in output.directory", title="case name")
     domain: Domain = sub(Domain, "the tank: two vertical side walls and their height")
     resolution: Resolution = sub(Resolution, "particle spacing, kernel and wall layers")
     transform: TransformSpec = sub(TransformSpec, "vertical coordinate transform and bed")
-    fluid: tuple[FluidRegion, ...] = Field((FluidRegion(x=(0.0, 0.5), level=0.25),), min_length=1, description=(
-        "water at t = 0: regions filled from the bed up to level for x0 <= x <= x1, not overlapping in x"))
+    fluid: tuple[FluidRegion, ...] = key((FluidRegion(x=(0.0, 0.5), level=0.25),), (
+        "water at t = 0: regions filled from the bed up to level for x0 <= x <= x1, not overlapping in x"),
+        min_length=1)
     physics: Physics = sub(Physics, "material constants (METHOD.md §9: water)")
-    scheme: one_of(SCHEMES) = Field("proposed", description="operator set (METHOD.md §2.6, seed Table 1): "
-                                    "SPH(2) and eq. 10, or eqs. 22 and 8")
-    moments: one_of(MOMENTS) = Field("real", description="where the corrected operators take their Taylor "
-                                     "moments: analysis or real displacements (sph2mpi.isph.schemes)")
-    particle_mass: one_of(PARTICLE_MASSES) = Field("constant", title="particle mass", description=(
-        "what a particle keeps when alpha varies along x (METHOD.md §8 item 2): its mass or its V_hat"))
+    scheme: one_of(SCHEMES) = key("proposed", "operator set (METHOD.md §2.6, seed Table 1): SPH(2) and "
+                                  "eq. 10, or eqs. 22 and 8")
+    moments: one_of(MOMENTS) = key("real", "where the corrected operators take their Taylor moments: "
+                                   "analysis or real displacements (sph2mpi.isph.schemes)")
+    particle_mass: one_of(PARTICLE_MASSES) = key("constant", "what a particle keeps when alpha varies "
+                                                 "along x (METHOD.md §8 item 2): its mass or its V_hat")
     free_surface: FreeSurface = sub(FreeSurface, "by the analysis position divergence d = div_hat r_hat "
                                     "(METHOD.md §6.2)")
     stabilisation: Stabilisation = sub(Stabilisation, "each item off unless the case asks for it")
     time: Time = sub(Time, "time stepping (METHOD.md §5.1): dt = min of the four bounds")
     output: Output = sub(Output, "frames, gauges, progress lines")
     parallel: Parallel = sub(Parallel, "MPI slabs along x: load balance of the fluid particles")
-    solver: Annotated[Mapping[str, StrictStr], ReadOnly] = Field(
+    solver: ReadOnly[StrictStr] = Field(
         default_factory=lambda: MappingProxyType({k: option_value(v) for k, (v, _) in SOLVER_DEFAULTS.items()}),
         description="PETSc options of the pressure solve without the prefix -ppe_; nested maps join with '_' "
         "(pc: {hypre: {type: boomeramg}} is pc_hypre_type); null = a flag; the command line wins")
-    source: str = dataclasses.field(default="", init=False, compare=False, repr=False)
+    source: Annotated[str, Field(exclude=True)] = dataclasses.field(default="", init=False, compare=False,
+                                                                    repr=False)
 
-    @model_validator(mode="after")
-    def _check(self):
-        check_case(self)
-        return self
+    _check = model_validator(mode="after")(check_case)
 
     @property
     def output_dir(self) -> Path:
-        """``output.directory`` with ``{name}`` replaced by :attr:`name`."""
         return Path(self.output.directory.replace("{name}", self.name))
 
     def to_dict(self) -> dict:
         """Plain nested dict in the case-file layout; ``parse_case(case.to_dict()) == case``."""
-        return plain(self)
-
-
-def plain(obj):
-    """A section (or value) as plain YAML data: dicts, lists, numbers, strings."""
-    if isinstance(obj, _Kind):
-        extra = {"bottom": plain(obj.bottom)} if isinstance(obj, TransformSpec) else {}
-        return {"kind": obj.kind, **plain(obj.params), **extra}
-    if dataclasses.is_dataclass(obj):
-        return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
-    if isinstance(obj, (tuple, list)):
-        return [plain(v) for v in obj]
-    return {k: plain(v) for k, v in obj.items()} if isinstance(obj, Mapping) else obj
+        return self.__pydantic_serializer__.to_python(self, mode="json")
