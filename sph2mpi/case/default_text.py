@@ -31,31 +31,37 @@ def _doc(info) -> str:
         allowed = "any of " + ", ".join(typing.get_args(item))
     elif dataclasses.is_dataclass(item):
         allowed = "each: " + "; ".join(f"{k}: {_doc(f)}" for k, f in item.__pydantic_fields__.items())
-    elif ann in (bool, int, float):
-        allowed = {bool: "true or false", int: "integer " + bounds(info), float: bounds(info)}[ann]
+    elif ann in (bool, int):
+        allowed = "true or false" if ann is bool else f"integer {bounds(info)}".strip()
+    elif any(getattr(m, "pattern", None) for m in info.metadata):
+        allowed = "letters, digits, '_', '.', '+', '-'"
     else:
-        allowed = "letters, digits, '_', '.', '+', '-'" if any(getattr(m, "pattern", 0) for m in info.metadata) else ""
-    allowed = allowed.replace("integer finite", "integer").replace("finite", "")
-    return "; ".join(t for t in (info.description, allowed + (", or null" if optional and allowed else "")) if t)
+        allowed = bounds(info) if ann is float else ""
+    if optional and allowed:
+        allowed += ", or null"
+    return "; ".join(t for t in (info.description, allowed) if t)
 
 
 def _line(out, pad, code, comment, above=False):
-    if not above and max(len(pad + code) + 1, COLUMN) + 2 + len(comment) <= WIDTH:
-        out.append((pad + code).ljust(max(len(pad + code) + 1, COLUMN)) + "# " + comment)
-    else:
+    """``code`` with ``comment`` beside it from COLUMN on if that fits in WIDTH, else (or ``above``) the
+    comment wrapped on the lines above it."""
+    line = f"{(pad + code).ljust(COLUMN - 1)} # {comment}"
+    if above or len(line) > WIDTH:
         out += textwrap.wrap(comment, WIDTH, initial_indent=pad + "# ", subsequent_indent=pad + "# ")
-        out.append(pad + code)
+        line = pad + code
+    out.append(line)
 
 
 def _value(v) -> str:
-    return yaml.safe_dump(to_jsonable_python(v), default_flow_style=True, width=10_000).removesuffix("\n...\n").strip()
+    text = yaml.safe_dump(to_jsonable_python(v), default_flow_style=True, width=10_000)
+    return text.removesuffix("\n...\n").strip()
 
 
 def _emit(obj, out, pad="", head=None):
     """The keys of the section ``obj`` at indent ``pad`` (``head``: the first line's, ``- `` for an item)."""
     for f in (f for f in dataclasses.fields(obj) if f.init):
         name, info, value = f.name, obj.__pydantic_fields__[f.name], getattr(obj, f.name)
-        head, comment = head or pad, _doc(obj.__pydantic_fields__[f.name])
+        head, comment = head or pad, _doc(info)
         if dataclasses.is_dataclass(value):
             _line(out, head, f"{name}:", comment)
             _emit(value, out, pad + "  ")
@@ -64,8 +70,9 @@ def _emit(obj, out, pad="", head=None):
             for item in value:
                 _emit(item, out, pad + "    ", head=pad + "  - ")
         elif name == "params":
+            what = f"a parameter of the {obj.kind} {type(obj).__name__.removesuffix('Spec').lower()}"
             for key, v in value.items():
-                _line(out, head, f"{key}: {_value(v)}", f"a parameter of the {obj.kind} {type(obj).__name__[:-4].lower()}")
+                _line(out, head, f"{key}: {_value(v)}", what)
         elif name == "solver":
             _line(out, head, f"{name}:", comment, above=True)
             for key, (v, what) in SOLVER_DEFAULTS.items():

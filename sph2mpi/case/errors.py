@@ -6,6 +6,7 @@ problem from its type and from the field's declared type and bounds (:func:`expe
 """
 
 import dataclasses
+import functools
 import types
 import typing
 from typing import Any, Literal, Mapping
@@ -13,6 +14,7 @@ from typing import Any, Literal, Mapping
 from pydantic_core import PydanticCustomError
 
 _UNSET = object()
+_SIGNS = {"gt": ("(", ">"), "ge": ("[", ">="), "lt": (")", "<"), "le": ("]", "<=")}
 
 
 class CaseError(ValueError):
@@ -31,7 +33,7 @@ def message(problem: str, got: Any = _UNSET, allowed: Any = None) -> str:
     text = repr(dict(got) if isinstance(got, Mapping) else got)
     detail = [] if got is _UNSET else [f"got {text if len(text) <= 80 else text[:77] + '...'}"]
     if allowed is not None:
-        detail.append("allowed: " + (allowed if isinstance(allowed, str) else ", ".join(map(str, allowed)) or "none"))
+        detail.append(f"allowed: {allowed if isinstance(allowed, str) else ', '.join(map(str, allowed))}")
     return problem + (f" ({'; '.join(detail)})" if detail else "")
 
 
@@ -42,7 +44,6 @@ def join(path: str, key: Any) -> str:
 
 
 def fail(path: str, problem: str, **detail):
-    """Raise ``CaseError("<path>: <problem> (...)")``."""
     raise CaseError(f"{path or '<case>'}: {message(problem, **detail)}", path or "<case>")
 
 
@@ -86,14 +87,11 @@ def expected(ann) -> tuple[str, Any]:
 
 
 def bounds(info) -> str:
-    """``"> 0"``, ``">= 0"``, ``"in (0, 1]"``, ... from a field's gt/ge/lt/le (``"finite"`` if none)."""
-    b = {k: getattr(m, k) for m in info.metadata for k in ("gt", "ge", "lt", "le") if hasattr(m, k)}
-    lo = f"({b['gt']:g}" if "gt" in b else f"[{b['ge']:g}" if "ge" in b else None
-    hi = f"{b['lt']:g})" if "lt" in b else f"{b['le']:g}]" if "le" in b else None
-    if lo and hi:
-        return f"in {lo}, {hi}"
-    key = next((k for k in ("gt", "ge", "lt", "le") if k in b), None)
-    return f"{dict(gt='>', ge='>=', lt='<', le='<=')[key]} {b[key]:g}" if key else "finite"
+    """``"> 0"``, ``">= 0"``, ``"in (0, 1]"``, ... from a field's gt/ge/lt/le (``""`` if none)."""
+    b = [(k, getattr(m, k)) for m in info.metadata for k in _SIGNS if hasattr(m, k)]   # the lower bound first
+    if len(b) == 2:
+        return f"in {_SIGNS[b[0][0]][0]}{b[0][1]:g}, {b[1][1]:g}{_SIGNS[b[1][0]][0]}"
+    return f"{_SIGNS[b[0][0]][1]} {b[0][1]:g}" if b else ""
 
 
 def _field_at(cls, loc):
@@ -102,9 +100,9 @@ def _field_at(cls, loc):
     ann = cls
     for part in loc:
         item = strip(ann)[0]
-        if isinstance(part, int):
-            ann = typing.get_args(item)[0] if typing.get_args(item) else ann
-        elif dataclasses.is_dataclass(item) and part in item.__pydantic_fields__:
+        if isinstance(part, int):                                   # an item of a tuple
+            ann = typing.get_args(item)[0]
+        elif part in getattr(item, "__pydantic_fields__", {}):
             cls, name, info = item, part, item.__pydantic_fields__[part]
             ann = info.annotation
         else:
@@ -115,30 +113,26 @@ def _field_at(cls, loc):
 def translate(exc, root) -> CaseError:
     """The first error of a pydantic ``ValidationError`` (validating ``root``) as a :class:`CaseError`."""
     e = exc.errors(include_url=False)[0]
-    if e["type"] == "missing" and isinstance(e["loc"][-1], int):      # a pair with one number
-        e = dict(e, type="tuple_type", loc=e["loc"][:-1])
-    path = ""
-    for part in e["loc"]:
-        path = join(path, part)
-    kind, got = e["type"], e.get("input")
+    kind, loc, got = e["type"], e["loc"], e.get("input")
+    if kind == "missing" and isinstance(loc[-1], int):      # a pair with one number
+        kind, loc = "tuple_type", loc[:-1]
+    path = functools.reduce(join, loc, "")
+    owner, name, info, ann = _field_at(root, loc)
+    must, allowed = expected(ann)
     if kind == "case":
-        path = join(path, e["ctx"]["key"]) or "<case>"
-        return CaseError(f"{path}: {e['ctx']['text']}", path)
-    owner, name, info, ann = _field_at(root, e["loc"])
-    title = info.title or name.replace("_", " ") if info else ""
-    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        path, problem = join(path, e["ctx"]["key"]), e["ctx"]["text"]
+    elif kind in ("unexpected_keyword_argument", "extra_forbidden"):
         problem = message("unknown key", allowed=keys(owner).split(", "))
     elif kind.startswith("missing"):
         problem = "missing required key"
-    elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal", "finite_number"):
-        problem = message(f"must be {bounds(info)}", got=float(got) if strip(ann)[0] is float else got)
+    elif kind.startswith(("greater_than", "less_than", "finite")):
+        problem = message(f"must be {bounds(info) or 'finite'}", got=float(got) if strip(ann)[0] is float else got)
     elif kind == "string_pattern_mismatch":
-        problem = message(f"invalid {title}", got=got, allowed=f"regex {e['ctx']['pattern'].strip('^$')}")
-    elif kind == "too_short" and expected(ann)[0] == "a list of mappings":
+        problem = message(f"invalid {info.title}", got=got, allowed=f"regex {e['ctx']['pattern'].strip('^$')}")
+    elif kind == "too_short":
         problem = message(f"needs at least {e['ctx']['min_length']} entry", got=got)
     elif kind == "literal_error" and isinstance(got, str):
-        problem = message(f"unknown {title}", got=got, allowed=expected(ann)[1])
+        problem = message(f"unknown {info.title or name.replace('_', ' ')}", got=got, allowed=allowed)
     else:
-        must, allowed = expected(ann)
         problem = message(f"must be {must}", got=got, allowed=allowed)
     return CaseError(f"{path or '<case>'}: {problem}", path or "<case>")

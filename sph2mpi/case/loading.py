@@ -60,40 +60,30 @@ for _cls in (_Loader, _Dumper):
                                list("-+0123456789"))
 
 
-def _load(text: str, name: str) -> Any:
-    try:
-        return yaml.load(text, Loader=_Loader)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"{name}:{mark.line + 1}:{mark.column + 1}" if mark else name
-        what = "YAML syntax error" if isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError)) \
-            else "YAML error"
-        raise CaseError(f"{where}: {what}: {' '.join(p for p in (exc.context, exc.problem) if p)}",
-                        where) from None
-    except yaml.YAMLError as exc:
-        raise CaseError(f"{name}: YAML error: {exc}", name) from None
-
-
 def load_yaml(path: str | os.PathLike) -> dict:
     """A YAML case file's mapping; :class:`CaseError` (naming the file, and the line of a YAML error) for
     a missing or unreadable file, bad YAML, duplicate keys, anchors or aliases, no mapping, no keys."""
     name = os.fspath(path)
     try:
-        text = Path(name).read_text(encoding="utf-8")
+        data = yaml.load(Path(name).read_text(encoding="utf-8"), Loader=_Loader)
     except FileNotFoundError:
         raise CaseError(f"{name}: case file not found", name) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise CaseError(f"{name}: cannot read the case file: {exc}", name) from None
-    data = _load(text, name)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{name}:{mark.line + 1}:{mark.column + 1}" if mark else name
+        syntax = isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError))
+        problem = " ".join(p for p in (exc.context, exc.problem) if p)
+        raise CaseError(f"{where}: YAML {'syntax ' if syntax else ''}error: {problem}", where) from None
+    except yaml.YAMLError as exc:
+        raise CaseError(f"{name}: YAML error: {exc}", name) from None
     if data is None or data == {}:
         fail(name, "the case file holds no keys (it would run the whole default case into runs/case/); "
              "give the keys that differ from python -m sph2mpi --print-default-case")
     if not isinstance(data, dict):
         fail(name, "a case file must hold a mapping of keys", got=type(data).__name__)
     return data
-
-
-_OPTION_NAME = re.compile(r"[a-z0-9_]+")
 
 
 def _flatten_options(raw: Any, path: str, prefix: str = "") -> dict:
@@ -103,8 +93,9 @@ def _flatten_options(raw: Any, path: str, prefix: str = "") -> dict:
     out = {}
     for key, value in raw.items():
         kpath = join(path, str(key))
-        if not isinstance(key, str) or not _OPTION_NAME.fullmatch(key):
-            fail(kpath, "invalid PETSc option name (lower-case letters, digits and '_', no leading '-')", got=key)
+        if not isinstance(key, str) or not re.fullmatch(r"[a-z0-9_]+", key):
+            fail(kpath, "invalid PETSc option name (lower-case letters, digits and '_', no leading '-')",
+                 got=key)
         sub = (_flatten_options(value, kpath, f"{prefix}{key}_") if isinstance(value, Mapping)
                else {prefix + key: value})
         for name, v in sub.items():
@@ -114,16 +105,6 @@ def _flatten_options(raw: Any, path: str, prefix: str = "") -> dict:
     return out
 
 
-def _options(default: Any, user: Any, path: str) -> dict:
-    """The case's ``solver`` block over the default, flattened, option by option, values as text."""
-    flat = {**_flatten_options(default, path), **_flatten_options(user, path)}
-    for name, value in flat.items():
-        if not (value is None or isinstance(value, (str, bool, int, float))):
-            fail(join(path, name), "a PETSc option value must be a string, number, true/false or null",
-                 got=value)
-    return {name: option_value(value) for name, value in flat.items()}
-
-
 class _Item(int):
     """A list index in ``--set`` overrides (``fluid[0].level=...``): merged into that list item."""
 
@@ -131,14 +112,19 @@ class _Item(int):
 def _merge(default: Any, user: Any, path: str = "") -> Any:
     """User over default by :data:`MERGE_RULES`; a mapping of :class:`_Item` keys (from
     :func:`dotted_overrides`) is merged into those items of the default's list."""
-    if path == "solver":
-        return _options(default, user, path)
+    if path == "solver":                     # option by option, values as text
+        flat = {**_flatten_options(default, path), **_flatten_options(user, path)}
+        for name, value in flat.items():
+            if not (value is None or isinstance(value, (str, bool, int, float))):
+                fail(join(path, name), "a PETSc option value must be a string, number, true/false or null",
+                     got=value)
+        return {name: option_value(value) for name, value in flat.items()}
     if isinstance(user, Mapping) and user and all(isinstance(k, _Item) for k in user):
         items = list(default) if isinstance(default, (list, tuple)) else []
         for k, value in user.items():
             if not 0 <= k < len(items):
-                fail(f"{path}[{k}]", f"no such item: {path} has {len(items)} (indices 0 to {len(items) - 1})"
-                     if items else f"no such item: {path} is not a list here")
+                fail(f"{path}[{k}]", f"no such item: {path} has {len(items)} (indices 0 to "
+                     f"{len(items) - 1})" if items else f"no such item: {path} is not a list here")
             items[k] = _merge(items[k], value, f"{path}[{k}]")
         return items
     if not (isinstance(default, Mapping) and isinstance(user, Mapping)):
@@ -147,7 +133,8 @@ def _merge(default: Any, user: Any, path: str = "") -> Any:
         return copy.deepcopy(dict(user))
     out = copy.deepcopy(dict(default))
     for key, value in user.items():
-        out[key] = _merge(default[key], value, join(path, str(key))) if key in default else copy.deepcopy(value)
+        out[key] = (_merge(default[key], value, join(path, str(key))) if key in default
+                    else copy.deepcopy(value))
     return out
 
 
@@ -158,16 +145,10 @@ def dotted_overrides(pairs) -> dict:
     out: dict = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
-        parts = []
-        for part in key.strip().split("."):
-            m = re.fullmatch(r"([A-Za-z_]\w*)((?:\[\d+\])*)", part)
-            if not m:
-                parts = []
-                break
-            parts += [m.group(1)] + [_Item(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
-        if not sep or not parts:
+        if not sep or not re.fullmatch(r"[A-Za-z_]\w*(\[\d+\])*(\.[A-Za-z_]\w*(\[\d+\])*)*", key.strip()):
             fail("--set", "expects KEY=VALUE with a dotted key, e.g. resolution.dx=0.02 or "
                  "fluid[0].level=0.3", got=pair)
+        parts = [_Item(i) if i else name for name, i in re.findall(r"([A-Za-z_]\w*)|\[(\d+)\]", key)]
         try:
             value = yaml.load(text, Loader=_Loader)
         except yaml.YAMLError:
@@ -192,7 +173,7 @@ def parse_case(source: str | os.PathLike | Mapping, quick: bool = False,
     merged over it; then ``overrides`` (e.g. from ``--set``). Returns the :class:`Case`, its
     ``source`` the merged case as YAML text. Raises :class:`CaseError` (one line, the key path first)."""
     if isinstance(source, Mapping):
-        raw = source
+        raw = dict(source)
     elif isinstance(source, (str, os.PathLike)):
         if isinstance(source, str) and "\n" in source:
             fail("source", "parse_case takes a path or a mapping, not YAML text", got=source)
@@ -200,7 +181,6 @@ def parse_case(source: str | os.PathLike | Mapping, quick: bool = False,
     else:
         fail("source", "must be a path or a mapping", got=source)
     if "quick" in raw:
-        raw = dict(raw)
         variant = raw.pop("quick")
         if not isinstance(variant, Mapping):
             fail("quick", "must be a mapping of case keys (the coarse, short variant)", got=variant)
