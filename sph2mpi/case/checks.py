@@ -23,7 +23,6 @@ BYTES_PER_PARTICLE = 5.6e3
 def check_case(case):
     d, dx = case.domain, case.resolution.dx
     bed = case.transform.build_bottom()
-    spans = []
     for i, region in enumerate(case.fluid):
         key, (x0, x1), level, wave = f"fluid[{i}]", region.x, region.level, region.wave
         if x0 < d.x_min or x1 > d.x_max:
@@ -48,8 +47,7 @@ def check_case(case):
                 refuse(f"{key}.wave.rows", f"'displaced' moves the water behind the wave towards it, "
                        f"so the region's trailing end (x = {trail:g} m) must be under water; use 'fill' "
                        f"or 'still' here", got=wave.rows)
-        spans.append((x0, x1, i))
-    spans.sort()
+    spans = sorted((r.x[0], r.x[1], i) for i, r in enumerate(case.fluid))
     for (a0, a1, i), (b0, b1, j) in zip(spans, spans[1:]):
         if b0 < a1:
             refuse(f"fluid[{max(i, j)}].x", f"overlaps fluid[{min(i, j)}].x = [{a0:g}, {a1:g}]", got=[b0, b1])
@@ -102,7 +100,8 @@ def _check_sigma(spec, domain, dx, regions):
 
 
 def available_memory() -> float | None:
-    """This machine's available memory [bytes]: /proc/meminfo MemAvailable, else os.sysconf; None if unknown."""
+    """This machine's available memory [bytes]: MemAvailable of /proc/meminfo, else os.sysconf; None if
+    unknown."""
     try:
         with open("/proc/meminfo") as f:
             return next(float(ln.split()[1]) * 1024 for ln in f if ln.startswith("MemAvailable:"))

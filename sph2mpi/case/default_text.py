@@ -6,11 +6,10 @@ import textwrap
 import typing
 
 import yaml
+from pydantic_core import to_jsonable_python
 
 from sph2mpi.case.errors import bounds, strip
 from sph2mpi.case.loading import MERGE_RULES
-from pydantic_core import to_jsonable_python
-
 from sph2mpi.case.schema import SOLVER_DEFAULTS, Case
 
 HEADER = ("sph2mpi default case: every key, what it is, its unit and its allowed values (generated from "
@@ -78,7 +77,8 @@ def _emit(obj, out, pad="", head=None):
             for key, (v, what) in SOLVER_DEFAULTS.items():
                 _line(out, pad + "  ", f"{key}: {_value(v)}", what)
         else:
-            _line(out, head, f"{name}: {_value(value)}", comment, above=isinstance(value, tuple) and not value)
+            empty_list = isinstance(value, tuple) and not value
+            _line(out, head, f"{name}: {_value(value)}", comment, above=empty_list)
         head = None
         if not pad:
             out.append("")

@@ -73,14 +73,16 @@ def expected(ann) -> tuple[str, Any]:
     """``(what a value must be, allowed values or None)`` for a field's annotation."""
     ann, optional = strip(ann)
     args, origin = typing.get_args(ann), typing.get_origin(ann)
+    item = strip(args[0])[0] if origin is tuple else None
     what = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}.get(ann, "a value")
-    allowed = list(args) if origin is Literal else f"keys {keys(ann)}" if dataclasses.is_dataclass(ann) else None
-    if origin is Literal or dataclasses.is_dataclass(ann):
-        what = "a string" if origin is Literal else "a mapping"
+    allowed = None
+    if origin is Literal:
+        what, allowed = "a string", list(args)
+    elif dataclasses.is_dataclass(ann):
+        what, allowed = "a mapping", f"keys {keys(ann)}"
     elif origin is tuple and args[-1] is not Ellipsis:
         what = "a list of two numbers"
     elif origin is tuple:
-        item = strip(args[0])[0]
         what = "a list of mappings" if dataclasses.is_dataclass(item) else "a list"
         allowed = list(typing.get_args(item)) if typing.get_origin(item) is Literal else None
     return what + (" or null" if optional else ""), allowed
@@ -126,9 +128,11 @@ def translate(exc, root) -> CaseError:
     elif kind.startswith("missing"):
         problem = "missing required key"
     elif kind.startswith(("greater_than", "less_than", "finite")):
-        problem = message(f"must be {bounds(info) or 'finite'}", got=float(got) if strip(ann)[0] is float else got)
+        problem = message(f"must be {bounds(info) or 'finite'}", got=float(got) if must.startswith("a number")
+                          else got)
     elif kind == "string_pattern_mismatch":
-        problem = message(f"invalid {info.title}", got=got, allowed=f"regex {e['ctx']['pattern'].strip('^$')}")
+        pattern = e["ctx"]["pattern"].strip("^$")
+        problem = message(f"invalid {info.title}", got=got, allowed=f"regex {pattern}")
     elif kind == "too_short":
         problem = message(f"needs at least {e['ctx']['min_length']} entry", got=got)
     elif kind == "literal_error" and isinstance(got, str):

@@ -166,8 +166,8 @@ class TransformSpec(_Kind):
     REGISTRY: ClassVar = TRANSFORMS
     KEYS: ClassVar[str] = "kind, bottom and the kind's parameters"
     kind: one_of(TRANSFORMS) = key("identity", title="transform kind", description=(
-        "vertical map z_hat = alpha(x) z + beta(x) (METHOD.md §3.5, §8), its parameters beside kind: identity; "
-        "ellipsoidal: alpha (or H_hat, H [m]: alpha = H_hat/H); bottom_fitted (beta = -h); "
+        "vertical map z_hat = alpha(x) z + beta(x) (METHOD.md §3.5, §8), its parameters beside kind: "
+        "identity; ellipsoidal: alpha (or H_hat, H [m]: alpha = H_hat/H); bottom_fitted (beta = -h); "
         "bottom_fitted_ellipsoidal: as ellipsoidal, beta = -alpha h; sigma: eta0 (still level), H_hat (its "
         "z_hat), D_min (the map's smallest depth) [m]. bottom_fitted* and sigma use bottom"))
     params: ReadOnly[Any] = Field(default_factory=lambda: MappingProxyType({}))
@@ -321,16 +321,16 @@ class Output:
     directory: StrictStr = key("runs/{name}", "output directory; \"{name}\": the case name")
     interval: Real = key(0.1, "simulated time between frames [s]", gt=0)
     fields: Annotated[tuple[one_of(OUTPUT_FIELDS), ...], AfterValidator(_unique)] = key(
-        ("position", "velocity", "pressure", "kind", "id"), "particle fields of every frame, each at most once",
-        title="output field")
+        ("position", "velocity", "pressure", "kind", "id"), title="output field",
+        description="particle fields of every frame, each at most once")
     gauges: tuple[Gauge, ...] = key((), "water-level gauges, e.g. [{name: centre, x: 0.25}]")
     probes: tuple[Probe, ...] = key((), "pressure probes (Shepard interpolation; nan where < 10 % of a "
                                     "support is fluid), e.g. [{name: P1, x: 1.61, z: 0.003}]")
     gauge_interval: Real | None = key(None, "time between gauge samples [s]; null = every step", gt=0)
     gauge_estimator: one_of(GAUGE_ESTIMATORS) = key("highest", (
-        "how a gauge reads the water level (sph2mpi.io.diagnostics): the highest fluid particle with 5 fluid "
-        "neighbours + dx/(2 alpha), the top of the column on the bed, where the kernel sum reaches 1/2 on the "
-        "gauge's line, or the fluid volume over it as a depth"))
+        "how a gauge reads the water level (sph2mpi.io.diagnostics): the highest fluid particle with 5 "
+        "fluid neighbours + dx/(2 alpha), the top of the column on the bed, where the kernel sum reaches 1/2 "
+        "on the gauge's line, or the fluid volume over it as a depth"))
     progress_interval: Real = key(1.0, "wall-clock seconds between progress lines", ge=0)
 
     @model_validator(mode="after")
@@ -347,7 +347,8 @@ class Output:
 
 #: the pressure solve's PETSc options (METHOD.md §5.2) and what each is
 SOLVER_DEFAULTS = {"ksp_type": ("gmres", "Krylov method (the PPE matrix is non-symmetric)"),
-                   "ksp_rtol": (1.0e-8, "relative residual tolerance"), "ksp_max_it": (500, "iteration limit"),
+                   "ksp_rtol": (1.0e-8, "relative residual tolerance"),
+                   "ksp_max_it": (500, "iteration limit"),
                    "pc_type": ("hypre", "preconditioner package"),
                    "pc_hypre_type": ("boomeramg", "algebraic multigrid (METHOD.md §5.2)")}
 
@@ -384,10 +385,10 @@ class Case:
     time: Time = sub(Time, "time stepping (METHOD.md §5.1): dt = min of the four bounds")
     output: Output = sub(Output, "frames, gauges, progress lines")
     parallel: Parallel = sub(Parallel, "MPI slabs along x: load balance of the fluid particles")
-    solver: ReadOnly[StrictStr] = Field(
-        default_factory=lambda: MappingProxyType({k: option_value(v) for k, (v, _) in SOLVER_DEFAULTS.items()}),
-        description="PETSc options of the pressure solve without the prefix -ppe_; nested maps join with '_' "
-        "(pc: {hypre: {type: boomeramg}} is pc_hypre_type); null = a flag; the command line wins")
+    solver: ReadOnly[StrictStr] = Field(default_factory=lambda: MappingProxyType(
+        {k: option_value(v) for k, (v, _) in SOLVER_DEFAULTS.items()}), description=(
+        "PETSc options of the pressure solve without the prefix -ppe_; nested maps join with '_' "
+        "(pc: {hypre: {type: boomeramg}} is pc_hypre_type); null = a flag; the command line wins"))
     source: Annotated[str, Field(exclude=True)] = dataclasses.field(default="", init=False, compare=False,
                                                                     repr=False)
 
