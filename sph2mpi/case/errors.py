@@ -14,7 +14,8 @@ from typing import Any, Literal, Mapping
 from pydantic_core import PydanticCustomError
 
 _UNSET = object()
-_SIGNS = {"gt": ("(", ">"), "ge": ("[", ">="), "lt": (")", "<"), "le": ("]", "<=")}
+_SIGN = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+_BRACKET = {"gt": "(", "ge": "[", "lt": ")", "le": "]"}
 
 
 class CaseError(ValueError):
@@ -90,10 +91,11 @@ def expected(ann) -> tuple[str, Any]:
 
 def bounds(info) -> str:
     """``"> 0"``, ``">= 0"``, ``"in (0, 1]"``, ... from a field's gt/ge/lt/le (``""`` if none)."""
-    b = [(k, getattr(m, k)) for m in info.metadata for k in _SIGNS if hasattr(m, k)]   # the lower bound first
+    b = [(k, getattr(m, k)) for m in info.metadata for k in _SIGN if hasattr(m, k)]   # the lower bound first
     if len(b) == 2:
-        return f"in {_SIGNS[b[0][0]][0]}{b[0][1]:g}, {b[1][1]:g}{_SIGNS[b[1][0]][0]}"
-    return f"{_SIGNS[b[0][0]][1]} {b[0][1]:g}" if b else ""
+        (lo, a), (hi, z) = b
+        return f"in {_BRACKET[lo]}{a:g}, {z:g}{_BRACKET[hi]}"
+    return "".join(f"{_SIGN[k]} {v:g}" for k, v in b)
 
 
 def _field_at(cls, loc):

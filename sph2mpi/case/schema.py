@@ -181,7 +181,7 @@ class TransformSpec(_Kind):
             refuse("bottom", f"transform {self.kind!r} has a flat bed at z = 0; use "
                    f"{', '.join(shaped[:-1])} or {shaped[-1]} for a shaped bottom",
                    got={"kind": bed.kind, **bed.params})
-        return _Kind._check(self)
+        return super()._check()
 
     def build_bottom(self) -> Bottom:
         """The real bed ``h(x)`` (``Flat(0)`` for identity and ellipsoidal)."""
