@@ -56,14 +56,11 @@ def refuse(key: str, problem: str, **detail):
 def strip(ann) -> tuple[Any, bool]:
     """``(annotation without Annotated and None, optional?)``."""
     optional = False
-    while True:
+    while typing.get_origin(ann) in (typing.Annotated, typing.Union, types.UnionType):
         args = typing.get_args(ann)
-        if typing.get_origin(ann) is typing.Annotated:
-            ann = args[0]
-        elif typing.get_origin(ann) in (typing.Union, types.UnionType) and type(None) in args:
-            ann, optional = next(a for a in args if a is not type(None)), True
-        else:
-            return ann, optional
+        optional = optional or type(None) in args
+        ann = next(a for a in args if a is not type(None))
+    return ann, optional
 
 
 def keys(cls) -> str:
