@@ -30,20 +30,18 @@ def _doc(info) -> str:
         allowed = "any of " + ", ".join(typing.get_args(item))
     elif dataclasses.is_dataclass(item):
         allowed = "each: " + "; ".join(f"{k}: {_doc(f)}" for k, f in item.__pydantic_fields__.items())
-    elif ann in (bool, int):
-        allowed = "true or false" if ann is bool else f"integer {bounds(info)}".strip()
-    elif any(getattr(m, "pattern", None) for m in info.metadata):
-        allowed = "letters, digits, '_', '.', '+', '-'"
+    elif ann in (bool, int, float):
+        allowed = {bool: "true or false", int: f"integer {bounds(info)}".rstrip(), float: bounds(info)}[ann]
     else:
-        allowed = bounds(info) if ann is float else ""
+        pattern = any(getattr(m, "pattern", None) for m in info.metadata)
+        allowed = "letters, digits, '_', '.', '+', '-'" if pattern else ""
     if optional and allowed:
         allowed += ", or null"
     return "; ".join(t for t in (info.description, allowed) if t)
 
 
 def _line(out, pad, code, comment, above=False):
-    """``code`` with ``comment`` beside it from COLUMN on if that fits in WIDTH, else (or ``above``) the
-    comment wrapped on the lines above it."""
+    """``code`` and its ``comment``: beside it from COLUMN on if that fits in WIDTH, else wrapped above."""
     line = f"{(pad + code).ljust(COLUMN - 1)} # {comment}"
     if above or len(line) > WIDTH:
         out += textwrap.wrap(comment, WIDTH, initial_indent=pad + "# ", subsequent_indent=pad + "# ")
@@ -52,8 +50,7 @@ def _line(out, pad, code, comment, above=False):
 
 
 def _value(v) -> str:
-    text = yaml.safe_dump(to_jsonable_python(v), default_flow_style=True, width=10_000)
-    return text.removesuffix("\n...\n").strip()
+    return yaml.safe_dump(to_jsonable_python(v), default_flow_style=True, width=10_000).splitlines()[0]
 
 
 def _emit(obj, out, pad="", head=None):
@@ -77,8 +74,7 @@ def _emit(obj, out, pad="", head=None):
             for key, (v, what) in SOLVER_DEFAULTS.items():
                 _line(out, pad + "  ", f"{key}: {_value(v)}", what)
         else:
-            empty_list = isinstance(value, tuple) and not value
-            _line(out, head, f"{name}: {_value(value)}", comment, above=empty_list)
+            _line(out, head, f"{name}: {_value(value)}", comment, above=value == ())
         head = None
         if not pad:
             out.append("")
