@@ -6,6 +6,7 @@ problem from its type and from the field's declared type and bounds (:func:`expe
 """
 
 import dataclasses
+import functools
 import types
 import typing
 from typing import Any, Literal, Mapping
@@ -13,6 +14,8 @@ from typing import Any, Literal, Mapping
 from pydantic_core import PydanticCustomError
 
 _UNSET = object()
+_SIGN = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+_BRACKET = {"gt": "(", "ge": "[", "lt": ")", "le": "]"}
 
 
 class CaseError(ValueError):
@@ -31,7 +34,7 @@ def message(problem: str, got: Any = _UNSET, allowed: Any = None) -> str:
     text = repr(dict(got) if isinstance(got, Mapping) else got)
     detail = [] if got is _UNSET else [f"got {text if len(text) <= 80 else text[:77] + '...'}"]
     if allowed is not None:
-        detail.append("allowed: " + (allowed if isinstance(allowed, str) else ", ".join(map(str, allowed)) or "none"))
+        detail.append(f"allowed: {allowed if isinstance(allowed, str) else ', '.join(map(str, allowed))}")
     return problem + (f" ({'; '.join(detail)})" if detail else "")
 
 
@@ -42,7 +45,6 @@ def join(path: str, key: Any) -> str:
 
 
 def fail(path: str, problem: str, **detail):
-    """Raise ``CaseError("<path>: <problem> (...)")``."""
     raise CaseError(f"{path or '<case>'}: {message(problem, **detail)}", path or "<case>")
 
 
@@ -54,14 +56,11 @@ def refuse(key: str, problem: str, **detail):
 def strip(ann) -> tuple[Any, bool]:
     """``(annotation without Annotated and None, optional?)``."""
     optional = False
-    while True:
+    while typing.get_origin(ann) in (typing.Annotated, typing.Union, types.UnionType):
         args = typing.get_args(ann)
-        if typing.get_origin(ann) is typing.Annotated:
-            ann = args[0]
-        elif typing.get_origin(ann) in (typing.Union, types.UnionType) and type(None) in args:
-            ann, optional = next(a for a in args if a is not type(None)), True
-        else:
-            return ann, optional
+        optional = optional or type(None) in args
+        ann = next(a for a in args if a is not type(None))
+    return ann, optional
 
 
 def keys(cls) -> str:
@@ -72,28 +71,28 @@ def expected(ann) -> tuple[str, Any]:
     """``(what a value must be, allowed values or None)`` for a field's annotation."""
     ann, optional = strip(ann)
     args, origin = typing.get_args(ann), typing.get_origin(ann)
+    item = strip(args[0])[0] if origin is tuple else None
     what = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}.get(ann, "a value")
-    allowed = list(args) if origin is Literal else f"keys {keys(ann)}" if dataclasses.is_dataclass(ann) else None
-    if origin is Literal or dataclasses.is_dataclass(ann):
-        what = "a string" if origin is Literal else "a mapping"
+    allowed = None
+    if origin is Literal:
+        what, allowed = "a string", list(args)
+    elif dataclasses.is_dataclass(ann):
+        what, allowed = "a mapping", f"keys {keys(ann)}"
     elif origin is tuple and args[-1] is not Ellipsis:
         what = "a list of two numbers"
     elif origin is tuple:
-        item = strip(args[0])[0]
         what = "a list of mappings" if dataclasses.is_dataclass(item) else "a list"
         allowed = list(typing.get_args(item)) if typing.get_origin(item) is Literal else None
     return what + (" or null" if optional else ""), allowed
 
 
 def bounds(info) -> str:
-    """``"> 0"``, ``">= 0"``, ``"in (0, 1]"``, ... from a field's gt/ge/lt/le (``"finite"`` if none)."""
-    b = {k: getattr(m, k) for m in info.metadata for k in ("gt", "ge", "lt", "le") if hasattr(m, k)}
-    lo = f"({b['gt']:g}" if "gt" in b else f"[{b['ge']:g}" if "ge" in b else None
-    hi = f"{b['lt']:g})" if "lt" in b else f"{b['le']:g}]" if "le" in b else None
-    if lo and hi:
-        return f"in {lo}, {hi}"
-    key = next((k for k in ("gt", "ge", "lt", "le") if k in b), None)
-    return f"{dict(gt='>', ge='>=', lt='<', le='<=')[key]} {b[key]:g}" if key else "finite"
+    """``"> 0"``, ``">= 0"``, ``"in (0, 1]"``, ... from a field's gt/ge/lt/le (``""`` if none)."""
+    b = [(k, getattr(m, k)) for m in info.metadata for k in _SIGN if hasattr(m, k)]   # the lower bound first
+    if len(b) == 2:
+        (lo, a), (hi, z) = b
+        return f"in {_BRACKET[lo]}{a:g}, {z:g}{_BRACKET[hi]}"
+    return "".join(f"{_SIGN[k]} {v:g}" for k, v in b)
 
 
 def _field_at(cls, loc):
@@ -102,9 +101,9 @@ def _field_at(cls, loc):
     ann = cls
     for part in loc:
         item = strip(ann)[0]
-        if isinstance(part, int):
-            ann = typing.get_args(item)[0] if typing.get_args(item) else ann
-        elif dataclasses.is_dataclass(item) and part in item.__pydantic_fields__:
+        if isinstance(part, int):                                   # an item of a tuple
+            ann = typing.get_args(item)[0]
+        elif part in getattr(item, "__pydantic_fields__", {}):
             cls, name, info = item, part, item.__pydantic_fields__[part]
             ann = info.annotation
         else:
@@ -115,30 +114,28 @@ def _field_at(cls, loc):
 def translate(exc, root) -> CaseError:
     """The first error of a pydantic ``ValidationError`` (validating ``root``) as a :class:`CaseError`."""
     e = exc.errors(include_url=False)[0]
-    if e["type"] == "missing" and isinstance(e["loc"][-1], int):      # a pair with one number
-        e = dict(e, type="tuple_type", loc=e["loc"][:-1])
-    path = ""
-    for part in e["loc"]:
-        path = join(path, part)
-    kind, got = e["type"], e.get("input")
+    kind, loc, got = e["type"], e["loc"], e.get("input")
+    if kind == "missing" and isinstance(loc[-1], int):      # a pair with one number
+        kind, loc = "tuple_type", loc[:-1]
+    path = functools.reduce(join, loc, "")
+    owner, name, info, ann = _field_at(root, loc)
+    must, allowed = expected(ann)
     if kind == "case":
-        path = join(path, e["ctx"]["key"]) or "<case>"
-        return CaseError(f"{path}: {e['ctx']['text']}", path)
-    owner, name, info, ann = _field_at(root, e["loc"])
-    title = info.title or name.replace("_", " ") if info else ""
-    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        path, problem = join(path, e["ctx"]["key"]), e["ctx"]["text"]
+    elif kind in ("unexpected_keyword_argument", "extra_forbidden"):
         problem = message("unknown key", allowed=keys(owner).split(", "))
     elif kind.startswith("missing"):
         problem = "missing required key"
-    elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal", "finite_number"):
-        problem = message(f"must be {bounds(info)}", got=float(got) if strip(ann)[0] is float else got)
+    elif kind.startswith(("greater_than", "less_than", "finite")):
+        problem = message(f"must be {bounds(info) or 'finite'}", got=float(got) if must.startswith("a number")
+                          else got)
     elif kind == "string_pattern_mismatch":
-        problem = message(f"invalid {title}", got=got, allowed=f"regex {e['ctx']['pattern'].strip('^$')}")
-    elif kind == "too_short" and expected(ann)[0] == "a list of mappings":
+        pattern = e["ctx"]["pattern"].strip("^$")
+        problem = message(f"invalid {info.title}", got=got, allowed=f"regex {pattern}")
+    elif kind == "too_short":
         problem = message(f"needs at least {e['ctx']['min_length']} entry", got=got)
     elif kind == "literal_error" and isinstance(got, str):
-        problem = message(f"unknown {title}", got=got, allowed=expected(ann)[1])
+        problem = message(f"unknown {info.title or name.replace('_', ' ')}", got=got, allowed=allowed)
     else:
-        must, allowed = expected(ann)
         problem = message(f"must be {must}", got=got, allowed=allowed)
     return CaseError(f"{path or '<case>'}: {problem}", path or "<case>")
