@@ -385,3 +385,43 @@ def test_a_case_file_without_keys_is_refused(tmp_path, text):
     assert str(info.value).startswith(f"{path}: the case file holds no keys (it would run the whole "
                                       f"default case into runs/case/)")
     assert parse_case({}) == Case()                      # a mapping without keys is the default case
+
+
+def test_a_mapping_key_that_is_a_list_is_one_line(tmp_path):
+    """``? [1] : 2`` is valid YAML with a list as key; it was a TypeError traceback."""
+    path = tmp_path / "key.yaml"
+    path.write_text("? [1]\n: 2\n")
+    with pytest.raises(CaseError) as info:
+        parse_case(path)
+    assert str(info.value) == f"{path}:1:3: YAML error: a key must be a name or number, not list"
+
+
+def test_a_huge_smoothing_length_is_refused_without_allocating():
+    """h_ratio 1e9 (2e9 dummy layers) tried to allocate 15 GB inside the memory estimate."""
+    with pytest.raises(CaseError, match=r"^resolution\.h_ratio: must be in \(0, 4\] \(got 1000000000\.0\)$"):
+        parse_case({"resolution": {"h_ratio": 1.0e9}})
+
+
+def test_the_particle_estimate_samples_many_wall_layers():
+    """Beyond ``samples`` wall layers the estimate samples them (O(samples) memory) and stays
+    within 1e-3 of the layer-by-layer count."""
+    from sph2mpi.core.transforms import make_transform
+    from sph2mpi.scene.layout import estimate_particles
+    T = make_transform("bottom_fitted", bottom={"kind": "cosine", "R": 0.05, "Lx": 0.5})
+    args = (T, 0.0, 0.5, 0.5, 0.01, 3000, [(0.0, 0.5, 0.25)])
+    exact = estimate_particles(*args, samples=4096)
+    sampled = estimate_particles(*args, samples=100)
+    assert exact > 1e7 and abs(sampled - exact) < 1e-3 * exact
+
+
+def test_overlapping_regions_name_each_span_right():
+    with pytest.raises(CaseError) as info:
+        parse_case({"fluid": [{"x": [0.2, 0.5], "level": 0.2}, {"x": [0.0, 0.3], "level": 0.2}]})
+    assert str(info.value) == "fluid[1].x: overlaps fluid[0].x = [0.2, 0.5] (got [0.0, 0.3])"
+
+
+def test_an_item_of_an_empty_list_says_the_list_is_empty():
+    from sph2mpi.case import dotted_overrides
+    with pytest.raises(CaseError) as info:
+        parse_case({}, overrides=dotted_overrides(["output.gauges[0].x=1"]))
+    assert str(info.value).startswith("output.gauges[0]: no such item: output.gauges is empty")

@@ -50,7 +50,8 @@ def check_case(case):
     spans = sorted((r.x[0], r.x[1], i) for i, r in enumerate(case.fluid))
     for (a0, a1, i), (b0, b1, j) in zip(spans, spans[1:]):
         if b0 < a1:
-            refuse(f"fluid[{max(i, j)}].x", f"overlaps fluid[{min(i, j)}].x = [{a0:g}, {a1:g}]", got=[b0, b1])
+            (k, span), (m, other) = sorted(((i, [a0, a1]), (j, [b0, b1])), reverse=True)
+            refuse(f"fluid[{k}].x", f"overlaps fluid[{m}].x = [{other[0]:g}, {other[1]:g}]", got=span)
     if case.transform.kind == "sigma":
         _check_sigma(case.transform, d, dx, case.fluid)
     for i, gauge in enumerate(case.output.gauges):

@@ -43,6 +43,9 @@ class _Loader(yaml.SafeLoader):
         seen = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=True)
+            if isinstance(key, (list, dict, set)):
+                raise yaml.constructor.ConstructorError(None, None, "a key must be a name or number, "
+                                                        f"not {type(key).__name__}", key_node.start_mark)
             if key in seen:
                 raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}",
                                                         key_node.start_mark)
@@ -124,7 +127,9 @@ def _merge(default: Any, user: Any, path: str = "") -> Any:
         for k, value in user.items():
             if not 0 <= k < len(items):
                 fail(f"{path}[{k}]", f"no such item: {path} has {len(items)} (indices 0 to "
-                     f"{len(items) - 1})" if items else f"no such item: {path} is not a list here")
+                     f"{len(items) - 1})" if items else
+                     f"no such item: {path} is empty" if isinstance(default, (list, tuple)) else
+                     f"no such item: {path} is not a list here")
             items[k] = _merge(items[k], value, f"{path}[{k}]")
         return items
     if not (isinstance(default, Mapping) and isinstance(user, Mapping)):

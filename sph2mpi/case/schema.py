@@ -83,7 +83,8 @@ class Resolution:
                    "spacing is dx/alpha", gt=0)
     kernel: one_of(KERNELS) = key("wendland_c2", "smoothing kernel (" + "; ".join(
         f"{k}: h = {v.h_ratio:g} dx, support {v.support:g} h" for k, v in KERNELS.items()) + ")")
-    h_ratio: Real | None = key(None, "h = h_ratio dx; null = the kernel's own ratio", gt=0)
+    h_ratio: Real | None = key(None, "h = h_ratio dx; null = the kernel's own ratio (at most 4: a "
+                               "support radius of 8-12 dx, 200-450 neighbours)", gt=0, le=4)
     wall_layers: Int | None = key(None, "dummy layers behind every wall (METHOD.md §6.1); null = "
                                   "ceil(support radius / dx)", ge=1)
 

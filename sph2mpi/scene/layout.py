@@ -263,7 +263,8 @@ def _walls(transform, x_min, ncols, z_top, dx, layers, gid0, lo, hi):
 
 def estimate_particles(transform, x_min, x_max, z_top, dx, wall_layers, regions, samples=4096):
     """About how many particles :func:`build_scene` lays, without laying them (O(samples) work and
-    memory, whatever ``dx``): the wall dummies exactly, each region's still water (``(x0, x1, level)``)
+    memory, whatever ``dx`` and the number of wall layers): the wall dummies exactly when there
+    are at most ``samples`` layers (sampled beyond), each region's still water (``(x0, x1, level)``)
     as its columns times their mean row count ``rint(z_hat_s / dx)`` over at most ``samples`` columns."""
     fluid = 0.0
     for x0, x1, level in regions:
@@ -271,8 +272,9 @@ def estimate_particles(transform, x_min, x_max, z_top, dx, wall_layers, regions,
         xs = x0 + (np.arange(n) + 0.5) * (x1 - x0) / n
         zs = transform.to_analysis(xs, np.full(n, float(level)))
         fluid += (x1 - x0) / dx * float(np.mean(np.where(zs > 0.0, np.rint(zs / dx), 0.0)))
-    k = np.arange(wall_layers) + 0.5
+    m = min(samples, wall_layers)                # every layer when there are at most `samples`
+    k = (np.arange(m) + 0.5) * (wall_layers / m)
     sx = np.concatenate((x_min - k * dx, x_max + k * dx))
     top = transform.to_analysis(sx, np.full(sx.shape, float(z_top)))
-    side = float(np.maximum(np.floor(top / dx - 0.5) + 1.0, 0.0).sum())
+    side = float(np.maximum(np.floor(top / dx - 0.5) + 1.0, 0.0).sum()) * (wall_layers / m)
     return fluid + wall_layers * ((x_max - x_min) / dx + 2 * wall_layers) + side
