@@ -53,3 +53,11 @@ class Particles:
         """Stack particle sets (all rows owned)."""
         return Particles(*(np.concatenate([getattr(q, k) for q in parts])
                            for k in ("x", "v", "p", "kind", "gid", "vol")))
+
+
+def padded(a, n_total):
+    """``a`` (the owned rows) followed by zero ghost rows up to ``n_total`` rows, ready for a halo
+    refresh."""
+    out = np.zeros((n_total,) + a.shape[1:], dtype=a.dtype)
+    out[:len(a)] = a
+    return out

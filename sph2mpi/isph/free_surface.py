@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sph2mpi.core.operators import indicators, surface_scan
+from sph2mpi.core.particles import padded
 
 #: the Dirichlet value of a free-surface particle (:func:`surface_pressure`)
 SURFACE_PRESSURES = ("zero", "half_cell", "half_particle")
@@ -47,17 +48,15 @@ class Surface:
 
     def flags(self, n_total):
         """``(n_total, 2)`` int8 ``[surface, splash]`` with zero ghost rows, for a halo refresh."""
-        out = np.zeros((n_total, 2), dtype=np.int8)
-        out[:len(self.surface)] = np.column_stack((self.surface, self.splash))
-        return out
+        return padded(np.column_stack((self.surface, self.splash)).astype(np.int8), n_total)
 
 
-def detect(st, fluid, counts, cfg, real_pos, transform):
+def detect(st, fluid, cfg, real_pos, transform):
     """Flag the owned fluid rows (``cfg`` is the case's ``free_surface`` section)."""
     n = st.nl.n_owned
     fo = fluid[:n]
     div_r, number_density = indicators(st)
-    splash = fo & ((div_r < cfg.splash) | (counts < cfg.min_neighbors))
+    splash = fo & ((div_r < cfg.splash) | (st.nl.counts < cfg.min_neighbors))
     surface = fo & (div_r < cfg.threshold)
     if cfg.scan:
         xo, zo = real_pos[:n, 0], real_pos[:n, 1]

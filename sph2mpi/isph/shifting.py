@@ -21,6 +21,7 @@ from numba import njit
 
 from sph2mpi.core.kernels import w_dwdr
 from sph2mpi.core.operators import gradient1, interpolation
+from sph2mpi.core.particles import padded
 
 _COS30 = np.cos(np.pi / 6.0)
 
@@ -37,11 +38,11 @@ class Shifting:
     def concentration(self):
         """``C_i = sum_j V_j w_ij`` of the owned rows, padded with zero ghost rows."""
         n_total = self.st.nl.n_total
-        return _padded(self.interp @ np.ones(n_total), n_total)
+        return padded(self.interp @ np.ones(n_total), n_total)
 
     def normals(self, conc):
         """Outward normals of the owned rows (``conc`` refreshed on the ghosts), padded."""
-        return _padded(surface_normals(self.grad1, conc), self.st.nl.n_total)
+        return padded(surface_normals(self.grad1, conc), self.st.nl.n_total)
 
     def shift(self, normal, surface, splash, fluid, speed_hat, dt, dx, cfg):
         """The analysis shift of the owned rows (``cfg``: the case's ``stabilisation.ops``)."""
@@ -56,12 +57,6 @@ class Shifting:
         zh = pos_hat[:n, 1] + shift[:, 1]
         P.x[:n, 0] = np.where(fluid, xh, P.x[:n, 0])
         P.x[:n, 1] = np.where(fluid, transform.to_real(xh, zh), P.x[:n, 1])
-
-
-def _padded(a, n_total):
-    out = np.zeros((n_total,) + a.shape[1:], dtype=a.dtype)
-    out[:len(a)] = a
-    return out
 
 
 def taylor_velocity(grad1, v, shift):

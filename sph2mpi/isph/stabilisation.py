@@ -21,18 +21,15 @@ the particles with it.
 import numpy as np
 from numba import njit
 
-from sph2mpi.core.particles import FLUID
-
 #: what XSPH smooths (METHOD.md §7.3): the stored velocity, or only the advection velocity
 XSPH_TARGETS = ("velocity", "advection")
 #: what the dummies contribute to XSPH: nothing, or the mirrored (no-slip) fluid velocity
 XSPH_WALLS = ("none", "mirror")
 
 
-def ds_real_velocity(st, ops, P, transform, rho, d_ds, dt):
+def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dt):
     """DS's correction as real velocities ``(n_owned, 2)`` (``d_ds`` absolute, analysis space;
-    masses ``rho V_hat / alpha``, fluid rows only)."""
-    fluid = P.kind == FLUID
+    masses ``rho V_hat / alpha``; ``fluid``: the movable rows, owned and ghost)."""
     mass = rho * P.vol / transform.alpha(P.x[:, 0])
     dvh = ds_velocity(st, mass, fluid, d_ds, dt)
     return np.column_stack((dvh[:, 0], (dvh[:, 1] - ops.s * dvh[:, 0]) / ops.alpha))

@@ -97,7 +97,7 @@ class ISPH:
         with phase("neighbours"):
             st = schemes.stencil(P, T, self.kernel, self.h, c.moments)
         with phase("free surface"):
-            fs = free_surface.detect(st, fluid, st.nl.counts, c.free_surface, P.x, T)
+            fs = free_surface.detect(st, fluid, c.free_surface, P.x, T)
             flags = halo.refresh(fs.flags(P.n)).astype(bool)      # [surface, splash] on ghosts
             self.last_surface = fs.surface
         with phase("operators"):
@@ -118,7 +118,7 @@ class ISPH:
             halo.refresh(P.p)
         with phase("correction"):
             vnew = correction.correct(vstar, ops.pressure_gradient(P.p), fluid, c.physics.rho, dt)
-        v_adv = self._stabilise(P, st, ops, walls, vnew, dt, halo)
+        v_adv = self._stabilise(P, fluid, st, ops, walls, vnew, dt, halo)
         with phase("advection"):
             alpha_before = T.alpha(P.x[:n, 0].copy())
             advection.move(P, v_adv, fo, dt)
@@ -135,14 +135,13 @@ class ISPH:
                         int(halo.sum(ops.hessian.n_fallback)), speed)
 
     # ------------------------------------------------------------------------------------------
-    def _stabilise(self, P, st, ops, walls, vnew, dt, halo):
+    def _stabilise(self, P, fluid, st, ops, walls, vnew, dt, halo):
         """DS and XSPH (METHOD.md §5 steps 11-12): stores the new velocity in ``P.v`` and returns
         the advection velocity of the owned rows."""
         s, n = self.case.stabilisation, P.n_owned
-        fluid = P.kind == FLUID
         with phase("DS"):
             if s.ds.enabled:
-                vnew[:n] += stabilisation.ds_real_velocity(st, ops, P, self.transform,
+                vnew[:n] += stabilisation.ds_real_velocity(st, ops, P, fluid, self.transform,
                                                            self.case.physics.rho,
                                                            s.ds.d_ds * self.dx, dt)
         v_adv = vnew[:n]
