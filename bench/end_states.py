@@ -98,12 +98,13 @@ def main(argv=None):
             np.savez(os.path.join(a.directory, name + ".npz"), **s)
         print(f"saved {', '.join(states)} to {a.directory}")
         return 0
-    worst = 0.0
+    worst, compared = 0.0, set()
     for path in sorted(glob.glob(os.path.join(a.directory, "*.npz"))):
         name = os.path.basename(path)[:-4]
         if name not in states:               # saved by a version with more runs
-            print(f"{name:9s} not a run of this version: skipped")
+            print(f"{name:9s} not a run of this version: not compared")
             continue
+        compared.add(name)
         ref = np.load(path)
         for key in ("position", "velocity", "pressure"):
             scale = max(float(np.abs(ref[key]).max()), 1e-300)
@@ -111,7 +112,10 @@ def main(argv=None):
             worst = max(worst, d)
             print(f"{name:9s} {key:9s} t = {float(ref['time']):.6g} s  max rel. difference {d:.3e}")
     print(f"largest relative difference {worst:.3e} (tolerance {a.tol:g})")
-    return 0 if worst <= a.tol else 1
+    missing = sorted(set(states) - compared)
+    if missing:
+        print(f"no saved state for {', '.join(missing)}: not compared")
+    return 0 if worst <= a.tol and not missing else 1
 
 
 if __name__ == "__main__":
