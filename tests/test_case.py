@@ -132,6 +132,18 @@ def test_lists_replace_and_a_changed_kind_replaces_its_parameters():
     assert dict(case.transform.bottom.params) == {"R": 0.02, "Lx": 0.5}      # no z0 from the flat default
 
 
+def test_a_changed_transform_kind_keeps_the_scene_bed(tmp_path):
+    """``--set transform.kind=...`` drops the old kind's parameters but not the bed (it dropped it
+    silently: a sloping beach became a flat basin)."""
+    path = tmp_path / "beach.yaml"
+    path.write_text("transform:\n  kind: bottom_fitted\n  bottom: {kind: cosine, R: 0.02, Lx: 0.5}\n")
+    case = parse_case(path, overrides={"transform": {"kind": "bottom_fitted_ellipsoidal", "alpha": 2}})
+    assert case.transform.kind == "bottom_fitted_ellipsoidal" and case.transform.params["alpha"] == 2
+    assert case.transform.bottom.kind == "cosine" and case.transform.bottom.params["R"] == 0.02
+    with pytest.raises(CaseError, match="flat bed"):      # a kind without a bed refuses it, loudly
+        parse_case(path, overrides={"transform": {"kind": "ellipsoidal", "alpha": 2}})
+
+
 def test_every_transform_kind_parses_and_round_trips():
     sill = {"kind": "piecewise_linear", "points": [[0.1, 0.0], [0.25, 0.05], [0.4, 0.0]],
             "smooth_width": 0.03}

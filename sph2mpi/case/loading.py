@@ -21,7 +21,7 @@ A case file holds only the keys it changes; it is merged over this file:
   * maps merge key by key and the case file wins; unknown keys are errors;
   * lists (fluid, output.fields, output.gauges, output.probes) replace the default list;
   * a map whose `kind` changes (transform, transform.bottom) replaces the default map as a whole,
-    because its parameters belong to the kind;
+    because its parameters belong to the kind; a transform keeps its `bottom` (the scene's bed);
   * solver options are flattened to PETSc option names and merged option by option.
 A case may also hold a `quick:` block: case keys (same rules) for a coarse, short variant, merged over
 the case by `python -m sph2mpi CASE.yaml --quick`. `--set KEY=VALUE` merges one key over everything."""
@@ -135,7 +135,10 @@ def _merge(default: Any, user: Any, path: str = "") -> Any:
     if not (isinstance(default, Mapping) and isinstance(user, Mapping)):
         return copy.deepcopy(user)
     if "kind" in user and user["kind"] != default.get("kind"):
-        return copy.deepcopy(dict(user))
+        out = copy.deepcopy(dict(user))
+        if "bottom" in default and "bottom" not in user:   # the bed is the scene's, not the kind's
+            out["bottom"] = copy.deepcopy(default["bottom"])
+        return out
     out = copy.deepcopy(dict(default))
     for key, value in user.items():
         out[key] = (_merge(default[key], value, join(path, str(key))) if key in default

@@ -6,10 +6,16 @@ Dynamic stabilisation, DS (Tsuruta, Khayyer & Gotoh 2013; METHOD.md §7.2, a rec
 A momentum-conserving pairwise repulsion that restores a minimum pair distance ``d_DS`` within one
 step, in analysis space::
 
-    for every pair with |r_ij| < d_DS (e_ij = r_ij / |r_ij|, from i to j):
-        dv_hat_i += -(m_j / (m_i + m_j)) (d_DS - |r_ij|) / dt  e_ij
+    for every pair with |r_ij| < d_ij (e_ij = r_ij / |r_ij|, from i to j):
+        dv_hat_i += -(m_j / (m_i + m_j)) (d_ij - |r_ij|) / dt  e_ij
 
 A wall/dummy partner is immovable (factor 1); equal fluid masses give 1/2. Only fluid rows move.
+The pair distance ``d_ij = (d_i + d_j) / 2`` (our choice) averages the particles' own minimum
+distances ``d_i = d_DS l_i / dx`` with ``l_i = min(sqrt(V_hat_i), dx)`` the analysis size: on a
+full lattice ``d_ij = d_DS``; the thinner cells the column-fitted layout gives one- to three-row
+columns (a shore, a film; :mod:`sph2mpi.scene.layout`) get the distance of their own size, where
+the uniform ``d_DS`` pushed their rows apart at 0.9 m/s in the first step (a still 1:19.85 beach,
+dx = 1 cm, measured).
 The analysis correction is mapped back to real velocities by ``v = J^-T v_hat`` (§3.3).
 
 XSPH (Monaghan 1989; METHOD.md §7.3): ``v_i <- v_i + eps sum_j V_j w_ij (v_j - v_i)`` over fluid
@@ -27,11 +33,19 @@ XSPH_TARGETS = ("velocity", "advection")
 XSPH_WALLS = ("none", "mirror")
 
 
-def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dt):
-    """DS's correction as real velocities ``(n_owned, 2)`` (``d_ds`` absolute, analysis space;
-    masses ``rho V_hat / alpha``; ``fluid``: the movable rows, owned and ghost)."""
+def ds_distances(vol_hat, d_ds, dx):
+    """Each particle's minimum distance ``d_i = d_DS min(sqrt(V_hat_i), dx) / dx`` (analysis
+    space; exactly ``d_DS`` for ``V_hat >= dx^2``)."""
+    small = vol_hat < dx * dx
+    return np.where(small, d_ds * np.sqrt(np.where(small, vol_hat, 0.0)) / dx, d_ds)
+
+
+def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dx, dt):
+    """DS's correction as real velocities ``(n_owned, 2)`` (``d_ds`` absolute, analysis space, for
+    a particle of analysis size dx: :func:`ds_distances`; masses ``rho V_hat / alpha``; ``fluid``:
+    the movable rows, owned and ghost)."""
     mass = rho * P.vol / transform.alpha(P.x[:, 0])
-    dvh = ds_velocity(st, mass, fluid, d_ds, dt)
+    dvh = ds_velocity(st, mass, fluid, ds_distances(P.vol, d_ds, dx), dt)
     return np.column_stack((dvh[:, 0], (dvh[:, 1] - ops.s * dvh[:, 0]) / ops.alpha))
 
 
@@ -56,23 +70,25 @@ def xsph(interp, v, fluid, eps, mirrored=None):
     return out
 
 
-def ds_velocity(st, mass, movable, d_ds, dt):
+def ds_velocity(st, mass, movable, d_min, dt):
     """Analysis-space velocity correction ``(n_owned, 2)`` of METHOD.md §7.2.
 
     Parameters
     ----------
     st : analysis-space stencil (positions, neighbour list).
     mass : (n_total,) particle masses; movable : (n_total,) bool (fluid).
-    d_ds : minimum distance (analysis space, absolute); dt : time step.
+    d_min : (n_total,) minimum distances d_i (analysis space, absolute; a pair's is the mean),
+        or one number for all; dt : time step.
     """
     out = np.zeros((st.nl.n_owned, 2))
+    d_min = np.ascontiguousarray(np.broadcast_to(np.asarray(d_min, dtype=float), mass.shape))
     _ds_rows(st.nl.indptr, st.nl.indices, st.pos, np.ascontiguousarray(mass, dtype=float),
-             np.ascontiguousarray(movable, dtype=np.bool_), float(d_ds), float(dt), out)
+             np.ascontiguousarray(movable, dtype=np.bool_), d_min, float(dt), out)
     return out
 
 
 @njit(cache=True)
-def _ds_rows(indptr, indices, pos, mass, movable, d_ds, dt, out):
+def _ds_rows(indptr, indices, pos, mass, movable, d_min, dt, out):
     for i in range(indptr.shape[0] - 1):
         if not movable[i]:
             continue
@@ -85,10 +101,11 @@ def _ds_rows(indptr, indices, pos, mass, movable, d_ds, dt, out):
             rx = pos[j, 0] - pos[i, 0]
             rz = pos[j, 1] - pos[i, 1]
             r = np.sqrt(rx * rx + rz * rz)
-            if r >= d_ds or r <= 0.0:
+            d_ij = 0.5 * (d_min[i] + d_min[j])
+            if r >= d_ij or r <= 0.0:
                 continue
             share = mass[j] / (mass[i] + mass[j]) if movable[j] else 1.0
-            f = share * (d_ds - r) / (dt * r)
+            f = share * (d_ij - r) / (dt * r)
             ax -= f * rx
             az -= f * rz
         out[i, 0] = ax

@@ -143,7 +143,7 @@ class ISPH:
             if s.ds.enabled:
                 vnew[:n] += stabilisation.ds_real_velocity(st, ops, P, fluid, self.transform,
                                                            self.case.physics.rho,
-                                                           s.ds.d_ds * self.dx, dt)
+                                                           s.ds.d_ds * self.dx, self.dx, dt)
         v_adv = vnew[:n]
         if s.xsph.enabled:
             with phase("XSPH"):
