@@ -18,6 +18,7 @@ import numpy as np
 from sph2mpi.io import diagnostics
 from sph2mpi.io.fields import RESTART_FIELDS
 from sph2mpi.case import Case, CaseError, parse_case
+from sph2mpi.case.schema import SHORELINE_COLUMNS
 from sph2mpi.isph.step import ISPH, UnstableRun
 from sph2mpi.core.kernels import get_kernel
 from sph2mpi.parallel.slabs import SlabDecomposition
@@ -288,14 +289,23 @@ class Simulation:
             attrs["slab_edges"] = np.asarray(self.dec.edges, dtype=float)
         return attrs
 
-    def gauge_values(self):
-        """Water levels at the gauges, then the probe pressures (collective; the values on
-        rank 0, None elsewhere)."""
+    def gauge_columns(self):
+        """``(name, x)`` of the gauge CSV's columns: gauges, probes, then the shoreline gauge's
+        ``shoreline_x``, ``shoreline_z`` (x nan) when ``output.shoreline.landward`` is set."""
         out = self.case.output
-        if not out.gauges and not out.probes:
-            return np.zeros(0)
+        return ([(g.name, g.x) for g in out.gauges] + [(p.name, p.x) for p in out.probes]
+                + [(name, float("nan")) for name in SHORELINE_COLUMNS
+                   if out.shoreline.landward != "none"])
+
+    def gauge_values(self):
+        """Water levels at the gauges, the probe pressures, then the shoreline (collective; the
+        values on rank 0, None elsewhere)."""
+        out = self.case.output
         P = self.particles
         rc = self.kernel.support_radius(self.h)
+        shore = self._shoreline(rc) if out.shoreline.landward != "none" else np.zeros(0)
+        if not out.gauges and not out.probes:
+            return shore
         xs = np.array([g.x for g in out.gauges] + [p.x for p in out.probes])
         near = (P.kind == FLUID) & (np.min(np.abs(P.x[:, 0][:, None] - xs[None, :]), axis=1)
                                     <= self.dx + rc)
@@ -310,7 +320,21 @@ class Simulation:
                                           h=self.h)
         probes = diagnostics.pressure_probes(Q, self.transform, [(p.x, p.z) for p in out.probes],
                                              self.kernel, self.h)
-        return np.concatenate((levels, probes))
+        return np.concatenate((levels, probes, shore))
+
+    def _shoreline(self, rc):
+        """``[x_s, z_s]`` of :func:`~sph2mpi.io.diagnostics.shoreline` from the fluid particles
+        near the bed, gathered on rank 0 (collective; None elsewhere)."""
+        P, sl = self.particles, self.case.output.shoreline
+        near = (P.kind == FLUID) & (self.transform.to_analysis(P.x[:, 0], P.x[:, 1])
+                                    < 1.5 * self.dx + rc)
+        got = self.dec.gather({"x": P.x[near], "kind": P.kind[near]}, P.gid[near])
+        if got is None:
+            return None
+        Q = Particles(got["x"], np.zeros_like(got["x"]), np.zeros(len(got["x"])), got["kind"],
+                      np.arange(len(got["x"])), np.zeros(len(got["x"])))
+        return np.array(diagnostics.shoreline(Q, self.transform, self.dx, rc,
+                                              1 if sl.landward == "+x" else -1, sl.min_neighbors))
 
     # ------------------------------------------------------------------------------------------
     def run(self, end=None, max_steps=None, write=True, quiet=False, stream=None):
@@ -346,8 +370,7 @@ class Simulation:
                                        attrs={"n_particles": self.n_global, "dx": self.dx,
                                               "scheme": case.scheme,
                                               "transform": case.transform.kind},
-                                       gauges=[(g.name, g.x) for g in case.output.gauges]
-                                       + [(p.name, p.x) for p in case.output.probes])
+                                       gauges=self.gauge_columns())
             except OSError as exc:
                 problem = (f"output.directory: cannot write the run files into "
                            f"{str(case.output_dir)!r}: {exc.strerror or exc}")
@@ -375,8 +398,7 @@ class Simulation:
             while True:
                 fresh = not resumed
                 resumed = False
-                if fresh and write and self.t >= next_gauge - 1e-12 and (case.output.gauges or
-                                                                         case.output.probes):
+                if fresh and write and self.t >= next_gauge - 1e-12 and self.gauge_columns():
                     with phase("output"):
                         values = self.gauge_values()
                         if writer is not None:

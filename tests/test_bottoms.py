@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sph2mpi.core.bottoms import (BOTTOMS, Bottom, Cosine, Flat, PiecewiseLinear, Tabulated,
+from sph2mpi.core.bottoms import (BOTTOMS, Bottom, Cosine, Flat, Gaussian, PiecewiseLinear, Tabulated,
                              make_bottom)
 
 SILL_POINTS = [(4.0, 0.0), (4.45, 0.065), (4.9, 0.0)]
@@ -22,6 +22,7 @@ def sill():
 CASES = {
     "flat": (Flat(0.1), (-1.0, 1.0), []),
     "cosine": (Cosine(R=0.05, Lx=0.5), (0.0, 0.5), []),
+    "gaussian": (Gaussian(A=0.15, x0=1.0, w=0.3, z0=0.01), (0.0, 2.0), []),
     "sill": (sill(), (3.8, 5.1), [x + d for x, _ in SILL_POINTS for d in (-SILL_L, SILL_L)]),
     "ramp": (PiecewiseLinear([(0.0, 0.2), (0.3, 0.2), (0.5, -0.1), (1.0, 0.4)], smooth_width=0.05),
              (-0.2, 1.2), [0.3 - 0.05, 0.3 + 0.05, 0.5 - 0.05, 0.5 + 0.05, 1.0 - 0.05, 1.0 + 0.05]),
@@ -89,6 +90,15 @@ def test_flat_values():
     np.testing.assert_array_equal(b.dh([0.0, 3.0]), [0.0, 0.0])
     np.testing.assert_array_equal(b.d2h([0.0, 3.0]), [0.0, 0.0])
     assert Flat().h(1.0) == 0.0
+
+
+def test_gaussian_values():
+    b = Gaussian(A=0.15, x0=1.0, w=0.3, z0=0.01)
+    assert b.h(1.0) == pytest.approx(0.16, rel=1e-15) and b.dh(1.0) == 0.0
+    assert b.h(1.3) == pytest.approx(0.01 + 0.15 / np.e, rel=1e-14)
+    q = 1 / np.sqrt(2)                       # steepest point
+    assert -b.dh(1.0 + 0.3 * q) == pytest.approx(np.sqrt(2 / np.e) * 0.15 / 0.3, rel=1e-14)
+    assert b.d2h(1.0 + 0.3 * q) == pytest.approx(0.0, abs=1e-14)
 
 
 def test_cosine_values_match_method_9_2():
@@ -196,7 +206,7 @@ def test_tabulated_reproduces_linear_data_and_converges():
 # --- factory and validation -----------------------------------------------------------------------
 
 def test_registry_and_factory():
-    assert set(BOTTOMS) == {"flat", "cosine", "piecewise_linear", "tabulated"}
+    assert set(BOTTOMS) == {"flat", "cosine", "gaussian", "piecewise_linear", "tabulated"}
     assert all(issubclass(c, Bottom) for c in BOTTOMS.values())
     assert make_bottom("flat") == Flat(0.0)
     c = make_bottom("cosine", R=0.05, Lx=0.5)

@@ -334,7 +334,7 @@ def test_case_runs_five_steps(five_steps, name):
     p = last["pressure"][fluid]
     assert np.all(np.isfinite(last["pressure"]))
     speed = np.linalg.norm(last["velocity"], axis=1)
-    still = name.startswith("hydrostatic") or "at_rest" in name
+    still = name.startswith(("hydrostatic", "still_", "thin_film")) or "at_rest" in name
     # a released column's top corner accelerates at several g at first (0.58 m/s after 5 steps
     # of 2.5 ms in the CADAM reservoir at alpha = 1, measured): bound dam breaks by free fall
     vmax = 0.1 if still else np.sqrt(2 * sim.case.physics.gravity * sim.case.fluid[0].level)

@@ -311,6 +311,20 @@ class Probe:
     z: Real = key(..., "real z [m], between the bed and domain.z_top")
 
 
+#: the columns the shoreline gauge adds to the gauge CSV (output.shoreline)
+SHORELINE_COLUMNS = ("shoreline_x", "shoreline_z")
+
+
+@section
+class Shoreline:
+    landward: Literal["none", "+x", "-x"] = key("none", (
+        "run-up gauge: where the land rises (+x or -x); adds the columns shoreline_x, shoreline_z (real "
+        "x [m] of the most landward wet bed particle and the bed height there) to the gauge CSV; none: "
+        "off"), title="landward direction")
+    min_neighbors: Int = key(2, "fluid particles within the kernel support that make a bed particle wet "
+                             "(sph2mpi.io.diagnostics.shoreline)", ge=0)
+
+
 @section
 class Parallel:
     rebalance_every: Int = key(50, "steps between load-balance checks", ge=1)
@@ -333,14 +347,16 @@ class Output:
         "fluid neighbours + dx/(2 alpha), the top of the column on the bed, where the kernel sum reaches 1/2 "
         "on the gauge's line, or the fluid volume over it as a depth"))
     progress_interval: Real = key(1.0, "wall-clock seconds between progress lines", ge=0)
+    shoreline: Shoreline = sub(Shoreline, "the run-up gauge (sph2mpi.io.diagnostics.shoreline)")
 
     @model_validator(mode="after")
     def _check(self):
         named = [(f"{kind}[{i}].name", item.name) for kind in ("gauges", "probes")
                  for i, item in enumerate(getattr(self, kind))]
         for k, (path, name) in enumerate(named):
-            if name == "time":
-                refuse(path, "'time' is reserved for the time column", got=name)
+            if name == "time" or name in SHORELINE_COLUMNS:
+                refuse(path, f"{name!r} is reserved for the "
+                       + ("time column" if name == "time" else "shoreline gauge"), got=name)
             if name in [n for _, n in named[:k]]:
                 refuse(path, "duplicate name (gauges and probes share the gauge CSV)", got=name)
         return self

@@ -170,6 +170,54 @@ class Cosine(Bottom):
         return -self.R * k * k * np.cos(k * _as_float_array(x))
 
 
+@dataclass(frozen=True)
+class Gaussian(Bottom):
+    """Gaussian bump ``h(x) = z0 + A exp(-q^2)``, ``q = (x - x0) / w`` (an island or a shoal).
+
+    ``h' = -2 q A exp(-q^2) / w`` and ``h'' = (4 q^2 - 2) A exp(-q^2) / w^2``; the largest slope is
+    ``sqrt(2/e) A / w`` at ``q = +-1/sqrt(2)``.
+
+    Parameters
+    ----------
+    A : float
+        Height of the bump above ``z0`` [m] (negative: a pit).
+    x0 : float
+        Centre [m].
+    w : float
+        Width [m], > 0 (``h - z0`` falls to A/e at ``x0 +- w``).
+    z0 : float, default 0.0
+        Bed elevation far from the bump [m].
+    """
+
+    A: float
+    x0: float
+    w: float
+    z0: float = 0.0
+
+    def __post_init__(self):
+        for name in ("A", "x0", "z0"):
+            object.__setattr__(self, name, _real(name, getattr(self, name)))
+        object.__setattr__(self, "w", _real("w", self.w, positive=True))
+
+    def _q(self, x):
+        q = (_as_float_array(x) - self.x0) / self.w
+        return q, self.A * np.exp(-q * q)
+
+    def h(self, x):
+        """``h = z0 + A exp(-q^2)``."""
+        return self.z0 + self._q(x)[1]
+
+    def dh(self, x):
+        """``h' = -2 q A exp(-q^2) / w``."""
+        q, g = self._q(x)
+        return -2.0 * q * g / self.w
+
+    def d2h(self, x):
+        """``h'' = (4 q^2 - 2) A exp(-q^2) / w^2``."""
+        q, g = self._q(x)
+        return (4.0 * q * q - 2.0) * g / (self.w * self.w)
+
+
 # --- piecewise linear with analytically smoothed kinks ---------------------------------------------
 
 def _smoothstep(t):
@@ -426,6 +474,7 @@ class Tabulated(Bottom):
 BOTTOMS = {
     "flat": Flat,
     "cosine": Cosine,
+    "gaussian": Gaussian,
     "piecewise_linear": PiecewiseLinear,
     "tabulated": Tabulated,
 }

@@ -119,6 +119,32 @@ def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5, integral=
     return out
 
 
+def shoreline(P, transform, dx, radius, landward, min_neighbors=2):
+    """The shoreline (run-up point): ``(x_s, z_s)`` of the most landward wet point on the bed, nan
+    where nothing is wet.
+
+    A fluid particle is wet bed when it lies within 1.5 dx of the bed (``z_hat < 1.5 dx``: the
+    bed row of any water, a one-row film included; the bed is ``z_hat = 0`` for every transform)
+    and has at least ``min_neighbors`` other fluid particles within ``radius`` (analysis space),
+    so that a lone drop on the beach is not water. ``landward`` is +1 when the land rises towards
+    +x, -1 towards -x. ``x_s`` is that particle's x, ``z_s`` the real height of the bed there (the
+    vertical run-up is ``z_s`` minus the still level)."""
+    f = P.kind[:P.n_owned] == FLUID
+    x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
+    if x.size == 0:
+        return float("nan"), float("nan")
+    ph = np.column_stack((x, transform.to_analysis(x, z)))
+    bed = np.flatnonzero(ph[:, 1] < 1.5 * dx)
+    if bed.size == 0:
+        return float("nan"), float("nan")
+    counts = cKDTree(ph).query_ball_point(ph[bed], radius, return_length=True) - 1
+    wet = bed[counts >= min_neighbors]
+    if wet.size == 0:
+        return float("nan"), float("nan")
+    xs = float(x[wet[np.argmax(landward * x[wet])]])
+    return xs, float(transform.to_real(xs, 0.0))
+
+
 def pressure_probes(P, transform, points, kernel, h, min_fill=0.1):
     """Fluid pressure at real points by Shepard kernel interpolation in analysis space:
     ``p(r) = sum_f V_f p_f w(r_hat_f - r_hat) / sum_f V_f w(r_hat_f - r_hat)`` over fluid
