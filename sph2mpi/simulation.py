@@ -328,11 +328,12 @@ class Simulation:
         P, sl = self.particles, self.case.output.shoreline
         near = (P.kind == FLUID) & (self.transform.to_analysis(P.x[:, 0], P.x[:, 1])
                                     < 1.5 * self.dx + rc)
-        got = self.dec.gather({"x": P.x[near], "kind": P.kind[near]}, P.gid[near])
+        got = self.dec.gather({"x": P.x[near], "kind": P.kind[near], "vol": P.vol[near]},
+                              P.gid[near])
         if got is None:
             return None
         Q = Particles(got["x"], np.zeros_like(got["x"]), np.zeros(len(got["x"])), got["kind"],
-                      np.arange(len(got["x"])), np.zeros(len(got["x"])))
+                      np.arange(len(got["x"])), got["vol"])
         return np.array(diagnostics.shoreline(Q, self.transform, self.dx, rc,
                                               1 if sl.landward == "+x" else -1, sl.min_neighbors))
 

@@ -29,6 +29,7 @@ MAPS = {
 
 
 def scene(name, tmp_path, transform=None, bottom=None, level=D, width=1.2, **over):
+    """A shipped still case scaled down; the shoreline gauge on (land towards +x)."""
     data = yaml.safe_load((CASES / f"{name}.yaml").read_text())
     data.pop("quick")
     data["domain"].update(x_max=width, z_top=0.15)
@@ -38,7 +39,8 @@ def scene(name, tmp_path, transform=None, bottom=None, level=D, width=1.2, **ove
     if bottom is not None:
         data["transform"]["bottom"] = bottom
     data["time"].update(end=20.0 * math.sqrt(level / G), dt_max=2.5e-3)
-    data["output"] = {"directory": str(tmp_path), "interval": 100.0}
+    data["output"] = {"directory": str(tmp_path), "interval": 100.0,
+                      "shoreline": {"landward": "+x"}}
     data.update(over)
     return load_case(data)
 
@@ -87,9 +89,12 @@ def test_still_water_with_shorelines_stays_still(tmp_path, bed, mapping):
     assert pressure_error(sim, D) <= 1e-3
     np.testing.assert_allclose(after, before, atol=0.99 * sim.dx, rtol=0)
     # the gauge finds the shore: the layout keeps columns at least dx/2 deep (analysis space), so
-    # the bed under the last wet particle is within dx/2 (real, alpha >= 1) of the still level
+    # the bed under the last wet particle is within dx/2 (real, alpha >= 1) of the still level,
+    # and the water surface over it is the still level
     bed_z = sim.transform.bottom.h(np.array(before))
     assert np.all((bed_z < D) & (bed_z > D - 0.6 * sim.dx)), bed_z
+    if bed == "beach":                                  # the case's gauge: land towards +x
+        assert sim.gauge_values()[-1] == pytest.approx(D, abs=1e-12)
 
 
 @pytest.mark.parametrize("rows", [1, 2, 3, 4])
@@ -128,6 +133,6 @@ def test_the_shoreline_gauge_ignores_drops_and_follows_the_tip():
     P = Particles(x, np.zeros((n, 2)), np.zeros(n), np.zeros(n, np.int8), np.arange(n),
                   np.full(n, dx * dx))
     xs, zs = shoreline(P, T, dx, 0.026, +1)
-    assert xs == pytest.approx(0.295) and zs == 0.0
+    assert xs == pytest.approx(0.295) and zs == pytest.approx(dx, rel=1e-12)   # the film's top
     assert shoreline(P, T, dx, 0.026, -1)[0] == pytest.approx(0.005)
     assert np.isnan(shoreline(P, T, dx, 0.026, +1, min_neighbors=100)[0])

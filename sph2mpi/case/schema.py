@@ -319,8 +319,8 @@ SHORELINE_COLUMNS = ("shoreline_x", "shoreline_z")
 class Shoreline:
     landward: Literal["none", "+x", "-x"] = key("none", (
         "run-up gauge: where the land rises (+x or -x); adds the columns shoreline_x, shoreline_z (real "
-        "x [m] of the most landward wet bed particle and the bed height there) to the gauge CSV; none: "
-        "off"), title="landward direction")
+        "x [m] of the most landward wet bed particle, the water surface height [m] over it) to the gauge "
+        "CSV; none: off"), title="landward direction")
     min_neighbors: Int = key(2, "fluid particles within the kernel support that make a bed particle wet "
                              "(sph2mpi.io.diagnostics.shoreline)", ge=0)
 

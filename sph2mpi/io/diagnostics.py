@@ -120,15 +120,17 @@ def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5, integral=
 
 
 def shoreline(P, transform, dx, radius, landward, min_neighbors=2):
-    """The shoreline (run-up point): ``(x_s, z_s)`` of the most landward wet point on the bed, nan
-    where nothing is wet.
+    """The shoreline (run-up point): ``(x_s, z_s)``, nan where nothing is wet.
 
     A fluid particle is wet bed when it lies within 1.5 dx of the bed (``z_hat < 1.5 dx``: the
     bed row of any water, a one-row film included; the bed is ``z_hat = 0`` for every transform)
     and has at least ``min_neighbors`` other fluid particles within ``radius`` (analysis space),
     so that a lone drop on the beach is not water. ``landward`` is +1 when the land rises towards
-    +x, -1 towards -x. ``x_s`` is that particle's x, ``z_s`` the real height of the bed there (the
-    vertical run-up is ``z_s`` minus the still level)."""
+    +x, -1 towards -x. ``x_s`` is the x of the most landward wet bed particle, ``z_s`` the water
+    surface over it: the real bed height there plus the particle's real height ``V_hat / (alpha
+    dx)`` (its cell's top; the wet line is where the bed reaches that height). For the initial
+    layout of still water (columns at least dx/2 deep in analysis space, the top cell's top on
+    the still level) ``z_s`` is the still level; the vertical run-up is ``z_s`` minus it."""
     f = P.kind[:P.n_owned] == FLUID
     x, z = P.x[:P.n_owned][f, 0], P.x[:P.n_owned][f, 1]
     if x.size == 0:
@@ -141,8 +143,10 @@ def shoreline(P, transform, dx, radius, landward, min_neighbors=2):
     wet = bed[counts >= min_neighbors]
     if wet.size == 0:
         return float("nan"), float("nan")
-    xs = float(x[wet[np.argmax(landward * x[wet])]])
-    return xs, float(transform.to_real(xs, 0.0))
+    tip = wet[np.argmax(landward * x[wet])]
+    xs = float(x[tip])
+    height = float(transform.volume_real(np.array([xs]), P.vol[:P.n_owned][f][tip:tip + 1])[0]) / dx
+    return xs, float(transform.to_real(xs, 0.0)) + height
 
 
 def pressure_probes(P, transform, points, kernel, h, min_fill=0.1):

@@ -1,0 +1,258 @@
+"""Solitary-wave run-up on the 1:19.85 beach against Synolakis (1987) (NTHMP BP1 and BP4).
+
+    ./run bench runup run VARIANT [--ranks 2]   # one run, mpirun -n 2, into runs/bench_runup/
+    ./run bench runup report [VARIANT ...]      # bench/results/runup.csv and runup_*.png
+
+Variants (``VARIANTS``): the shipped cases cases/runup_synolakis_nonbreaking.yaml and
+_breaking.yaml with ``--set`` overrides (map, resolution). ``report`` reads each finished run's
+frames and gauge CSV:
+
+* run-up R/d: the largest ``shoreline_z - d`` of the shoreline gauge (output.shoreline), against
+  the lab's 0.074-0.078 (H/d 0.018-0.019; goal within 10 % of 0.076) and 0.51-0.55 (H/d
+  0.27-0.32, breaking; goal within 10 % of 0.53), from ../shared/data/synolakis1987_runup_1in19.85;
+* free-surface profiles at the lab's and the analytic solution's times (t/T = 30 ... 70, T =
+  sqrt(d/g)): eta(x) from the frame nearest each time (the highest fluid particle with two fluid
+  neighbours within dx of the point plus half its real height; on a dry point the bed), RMSE of
+  eta/d over the lab points and over the analytic points wet in the solution
+  (../shared/data/synolakis1987_bp1_analytic; H/d = 0.019 there, 0.0185 in the lab and here);
+* plots: profiles over the lab points, the shoreline x(t), the particles at the largest run-up.
+"""
+
+import argparse
+import csv
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+OUT = os.path.join(HERE, "results")
+DATA = os.path.join(ROOT, "..", "shared", "data")
+LAB = os.path.join(DATA, "synolakis1987_runup_1in19.85")
+ANALYTIC = os.path.join(DATA, "synolakis1987_bp1_analytic")
+RUNS = os.path.join(ROOT, "runs", "bench_runup")
+NB, BR = "runup_synolakis_nonbreaking", "runup_synolakis_breaking"
+
+#: name -> (case, --set pairs)
+VARIANTS = {
+    "nb_sigma12_dx2": (NB, []),
+    "nb_sigma8_dx4": (NB, ["resolution.dx=0.04", "transform.H_hat=0.32", "transform.D_min=0.08"]),
+    "nb_uniform_dx1": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.01"]),
+    "nb_uniform_dx2": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
+    "nb_ellipsoidal4_dx2": (NB, ["transform.kind=bottom_fitted_ellipsoidal", "transform.alpha=4"]),
+    "br_sigma12_dx1": (BR, []),
+    "br_uniform_dx1": (BR, ["transform.kind=bottom_fitted"]),
+}
+#: the lab's maximum run-up R/d for each case's H/d band, and the goals' centre
+LAB_BANDS = {NB: (0.018, 0.019, 0.076), BR: (0.27, 0.32, 0.53)}
+
+
+def run(name, ranks):
+    case, pairs = VARIANTS[name]
+    cmd = (["mpirun", "-n", str(ranks)] if ranks > 1 else []) + [
+        sys.executable, "-m", "sph2mpi", os.path.join(ROOT, "cases", case + ".yaml"),
+        "--set", f"name={name}", "--set", f"output.directory={RUNS}/{name}"]
+    for p in pairs:
+        cmd += ["--set", p]
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    print(" ".join(cmd), flush=True)
+    return subprocess.call(cmd, env=env)
+
+
+def lab_runup(case):
+    """(H/d, R/d) of the experiments in the case's H/d band."""
+    rows = np.loadtxt(os.path.join(LAB, "Lab_runup.txt"), comments="#")
+    lo, hi, _ = LAB_BANDS[case]
+    keep = (rows[:, 0] >= lo - 1e-9) & (rows[:, 0] <= hi + 1e-9)
+    return rows[keep, 0], rows[keep, 1]
+
+
+def lab_profiles():
+    """{t/T: (x_lab/d, eta/d)} of the non-breaking lab case."""
+    out = {}
+    for t in (30, 40, 50, 60, 70):
+        a = np.loadtxt(os.path.join(LAB, f"profile_H0.0185_t{t}.txt"))
+        out[t] = (a[:, 0], a[:, 1])
+    return out
+
+
+def analytic_profiles():
+    """{t/T: (x_lab/d, eta/d)} of the analytic solution (NaN: dry)."""
+    with open(os.path.join(ANALYTIC, "canonical_profiles.txt")) as fh:
+        lines = [l.split() for l in fh.read().splitlines()[5:] if l.strip()]
+    a = np.array([[float(v) for v in l] for l in lines])
+    return {t: (a[:, 0], a[:, 1 + k]) for k, t in enumerate(range(35, 75, 5))}
+
+
+class Run:
+    """A finished run: its case, transform, frames and gauges."""
+
+    def __init__(self, name):
+        import h5py
+        import yaml
+        from sph2mpi.case import parse_case
+        from sph2mpi.io.frames import frame_files, read_frames, read_gauges
+        self.name = name
+        self.dir = os.path.join(RUNS, name, name)
+        files = frame_files(self.dir)
+        with h5py.File(files[0], "r") as f:
+            text = f.attrs["case"]
+            self.n_particles = int(f.attrs["n_particles"])
+        self.case = parse_case(yaml.safe_load(text))
+        self.transform = self.case.transform.build()
+        self.frames = read_frames(self.dir)
+        self.gauges = read_gauges(self.dir)
+        self.d = self.case.fluid[0].level
+        self.T = math.sqrt(self.d / self.case.physics.gravity)
+        xs = np.linspace(self.case.domain.x_min, self.case.domain.x_max, 200001)
+        self.x_shore = float(xs[np.argmax(self.transform.bottom.h(xs) >= self.d)])   # x_lab = 0
+        self.wall_s = float(self.frames[-1]["attrs"].get("wall_s", float("nan")))
+
+    def x_lab(self, x):
+        return (self.x_shore - np.asarray(x)) / self.d
+
+    def x_real(self, x_lab_over_d):
+        return self.x_shore - np.asarray(x_lab_over_d) * self.d
+
+    def frame_at(self, t_over_T):
+        times = np.array([f["time"] for f in self.frames])
+        k = int(np.argmin(np.abs(times - t_over_T * self.T)))
+        return self.frames[k] if abs(times[k] / self.T - t_over_T) < 0.5 else None
+
+    def surface(self, frame, x_lab_over_d):
+        """eta/d at the points: water level where wet, the bed where dry."""
+        from sph2mpi.core.particles import Particles
+        from sph2mpi.io.diagnostics import water_levels
+        n = len(frame["position"])
+        P = Particles(frame["position"], frame["velocity"], frame["pressure"], frame["kind"],
+                      frame["id"], frame["volume"])
+        dx = self.case.resolution.dx
+        xs = self.x_real(x_lab_over_d)
+        rc = 2.0 * self.case.resolution.smoothing_length
+        level = water_levels(P, self.transform, xs, dx, rc, min_neighbors=2)
+        bed = self.transform.bottom.h(xs)
+        return (np.where(np.isnan(level), bed, level) - self.d) / self.d
+
+    def runup(self):
+        z = self.gauges["shoreline_z"]
+        k = int(np.nanargmax(z))
+        return (float(z[k]) - self.d) / self.d, float(self.gauges["time"][k])
+
+
+def report(names):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(OUT, exist_ok=True)
+    lab, ana = lab_profiles(), analytic_profiles()
+    rows, runs = [], []
+    for name in names:
+        try:
+            r = Run(name)
+        except (FileNotFoundError, ValueError) as exc:
+            print(f"{name}: no run ({exc})")
+            continue
+        runs.append(r)
+        case = VARIANTS[name][0]
+        R, t_R = r.runup()
+        row = {"variant": name, "case": case, "transform": r.case.transform.kind,
+               "dx": r.case.resolution.dx, "particles": r.n_particles,
+               "steps": r.frames[-1]["step"], "t_end_over_T": r.frames[-1]["time"] / r.T,
+               "R_over_d": R, "t_R_over_T": t_R / r.T,
+               "R_goal": LAB_BANDS[case][2], "R_error": R / LAB_BANDS[case][2] - 1.0}
+        if case == NB:
+            for t, (xl, eta) in lab.items():
+                fr = r.frame_at(t)
+                row[f"rmse_lab_t{t}"] = (float(np.sqrt(np.mean((r.surface(fr, xl) - eta) ** 2)))
+                                         if fr is not None else float("nan"))
+            for t, (xl, eta) in ana.items():
+                fr = r.frame_at(t)
+                wet = np.isfinite(eta) & (xl <= r.x_lab(0.0))
+                row[f"rmse_analytic_t{t}"] = (
+                    float(np.sqrt(np.mean((r.surface(fr, xl[wet]) - eta[wet]) ** 2)))
+                    if fr is not None else float("nan"))
+        rows.append(row)
+        print(", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                        for k, v in row.items()), flush=True)
+    if not rows:
+        return 1
+    keys = []
+    for row in rows:
+        keys += [k for k in row if k not in keys]
+    with open(os.path.join(OUT, "runup.csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, keys)
+        w.writeheader()
+        w.writerows(rows)
+    nb = [r for r in runs if VARIANTS[r.name][0] == NB]
+    if nb:
+        fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
+        for ax, t in zip(axes, (30, 40, 50, 60, 70)):
+            xl, eta = lab[t]
+            ax.plot(xl, eta, "k.", ms=4, label="lab (Synolakis 1987)")
+            if t in ana:
+                ax.plot(*ana[t], "k--", lw=1, label="analytic (H/d = 0.019)")
+            xs = np.linspace(-3.0, 25.0, 561)
+            for r in nb:
+                fr = r.frame_at(t)
+                if fr is not None:
+                    ax.plot(xs, r.surface(fr, xs), lw=1, label=r.name)
+            ax.plot(xs, np.maximum(-xs / 19.85, -1.0), color="0.6", lw=0.8)
+            ax.set_ylim(-0.02, 0.08)
+            ax.set_ylabel(f"eta/d, t/T = {t}")
+        axes[0].legend(fontsize=7, ncol=2)
+        axes[-1].set_xlabel("x/d (from the initial shoreline, offshore positive)")
+        axes[-1].invert_xaxis()
+        fig.tight_layout()
+        fig.savefig(os.path.join(OUT, "runup_profiles_nonbreaking.png"), dpi=110)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for r in runs:
+        g = r.gauges
+        ax.plot(g["time"] / r.T, (g["shoreline_z"] - r.d) / r.d, lw=1, label=r.name)
+    for case, (lo, hi, goal) in LAB_BANDS.items():
+        if any(VARIANTS[r.name][0] == case for r in runs):
+            ax.axhspan(goal * 0.9, goal * 1.1, color="0.85", zorder=0)
+            ax.axhline(goal, color="k", ls=":", lw=1)
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("shoreline height / d")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "runup_shoreline.png"), dpi=110)
+    for r in runs:                     # the tongue at the largest run-up
+        R, t_R = r.runup()
+        fr = min(r.frames, key=lambda f: abs(f["time"] - t_R))
+        x, z = fr["position"][:, 0], fr["position"][:, 1]
+        f = fr["kind"] == 0
+        near = np.abs(x - r.x_real(0.0)) < 25 * r.d * abs(R) + 0.5
+        fig, ax = plt.subplots(figsize=(9, 3))
+        ax.scatter(x[near & f], z[near & f], s=3, c=np.hypot(*fr["velocity"][near & f].T),
+                   cmap="viridis")
+        ax.scatter(x[near & ~f], z[near & ~f], s=2, c="0.6")
+        ax.axhline(r.d, color="k", lw=0.5)
+        ax.set_title(f"{r.name}: t/T = {fr['time'] / r.T:.1f} (largest run-up at {t_R / r.T:.1f})")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("z [m]")
+        fig.tight_layout()
+        fig.savefig(os.path.join(OUT, f"runup_tongue_{r.name}.png"), dpi=110)
+    print(f"wrote {OUT}/runup.csv and the plots")
+    return 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    a = sub.add_parser("run")
+    a.add_argument("variant", choices=list(VARIANTS))
+    a.add_argument("--ranks", type=int, default=2)
+    b = sub.add_parser("report")
+    b.add_argument("variants", nargs="*", choices=list(VARIANTS) + [[]])
+    args = ap.parse_args()
+    if args.cmd == "run":
+        return run(args.variant, args.ranks)
+    return report(args.variants or list(VARIANTS))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
