@@ -8,6 +8,7 @@ name: still_island
 domain:
   x_min: 0.0
   x_max: 3.0               # real x [m] of the side walls
+  wall_source: impermeable # as the run-up cases: the dummies mirror the wall-normal flow
   z_top: 0.25              # real height [m] of the side-wall dummy columns
 
 resolution:
@@ -28,7 +29,7 @@ stabilisation:
   gamma: 0.0               # as cases/still_beach.yaml
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true, walls: mirror}
+  xsph: {enabled: true}    # on the stored velocity, walls: none (as the run-up cases)
 
 time:
   end: 2.02                # 20 sqrt(d/g) [s]

@@ -10,6 +10,7 @@ name: thin_film
 domain:
   x_min: 0.0
   x_max: 1.0               # real x [m] of the side walls
+  wall_source: impermeable # as the run-up cases: the dummies mirror the wall-normal flow
   z_top: 0.1               # real height [m] of the side-wall dummy columns
 
 resolution:
@@ -30,7 +31,7 @@ stabilisation:
   gamma: 0.0
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true, walls: mirror}
+  xsph: {enabled: true}    # on the stored velocity, walls: none (as the run-up cases)
 
 time:
   end: 0.9                 # 20 sqrt(h_film/g) [s] for the 2 cm film

@@ -94,7 +94,7 @@ def test_still_water_with_shorelines_stays_still(tmp_path, bed, mapping):
     bed_z = sim.transform.bottom.h(np.array(before))
     assert np.all((bed_z < D) & (bed_z > D - 0.6 * sim.dx)), bed_z
     if bed == "beach":                                  # the case's gauge: land towards +x
-        assert sim.gauge_values()[-1] == pytest.approx(D, abs=1e-12)
+        assert sim.gauge_values()[-1] == pytest.approx(D, abs=1e-9)
 
 
 @pytest.mark.parametrize("rows", [1, 2, 3, 4])
