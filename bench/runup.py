@@ -43,8 +43,9 @@ VARIANTS = {
     "nb_uniform_dx1": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.01"]),
     "nb_uniform_dx2": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
     "nb_ellipsoidal4_dx2": (NB, ["transform.kind=bottom_fitted_ellipsoidal", "transform.alpha=4"]),
-    "br_sigma12_dx1": (BR, []),
+    "br_sigma16_dx1": (BR, []),
     "br_uniform_dx1": (BR, ["transform.kind=bottom_fitted"]),
+    "br_uniform_dx2": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
 }
 #: the lab's maximum run-up R/d for each case's H/d band, and the goals' centre
 LAB_BANDS = {NB: (0.018, 0.019, 0.076), BR: (0.27, 0.32, 0.53)}
@@ -96,7 +97,7 @@ class Run:
         from sph2mpi.case import parse_case
         from sph2mpi.io.frames import frame_files, read_frames, read_gauges
         self.name = name
-        self.dir = os.path.join(RUNS, name, name)
+        self.dir = os.path.join(RUNS, name)
         files = frame_files(self.dir)
         with h5py.File(files[0], "r") as f:
             text = f.attrs["case"]

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
+from sph2mpi.core.operators import indicators
 from sph2mpi.core.particles import FLUID, Particles
 from sph2mpi.io.diagnostics import shoreline
 from sph2mpi.simulation import load_case
@@ -136,3 +137,33 @@ def test_the_shoreline_gauge_ignores_drops_and_follows_the_tip():
     assert xs == pytest.approx(0.295) and zs == pytest.approx(dx, rel=1e-12)   # the film's top
     assert shoreline(P, T, dx, 0.026, -1)[0] == pytest.approx(0.005)
     assert np.isnan(shoreline(P, T, dx, 0.026, +1, min_neighbors=100)[0])
+
+
+@pytest.mark.parametrize("floor, tip_is_surface", [(1.5, True), (0.0, False)])
+def test_a_drop_above_a_tongue_does_not_hide_its_tip(floor, tip_is_surface):
+    """A two-row tongue on a flat bed with a drop 1.3 dx from its tip (up and ahead): the cone scan sees the drop
+    and would keep the tip interior (its PPE row then has a one-sided neighbourhood: the breaking
+    run-up's blow-up); below ``scan_min_div`` a candidate stays a free-surface particle."""
+    from sph2mpi.case.schema import FreeSurface
+    from sph2mpi.core.kernels import get_kernel
+    from sph2mpi.core.transforms import make_transform
+    from sph2mpi.isph import free_surface, schemes
+    T = make_transform("identity")
+    dx = 0.01
+    k = get_kernel("wendland_c2")
+    h = k.smoothing_length(dx)
+    cols = 0.005 + dx * np.arange(20)
+    fluid_x = np.column_stack((np.repeat(cols, 2), np.tile([0.005, 0.015], 20)))
+    drop = [[cols[-1] + 0.8 * dx, 0.015 + 1.0 * dx]]
+    bed = np.column_stack((np.repeat(0.005 + dx * np.arange(-3, 30), 3),
+                           np.tile([-0.005, -0.015, -0.025], 33)))
+    x = np.vstack((fluid_x, drop, bed))
+    n = len(x)
+    kind = np.r_[np.zeros(41, np.int8), np.ones(len(bed), np.int8)]
+    P = Particles(x, np.zeros((n, 2)), np.zeros(n), kind, np.arange(n), np.full(n, dx * dx))
+    st = schemes.stencil(P, T, k, h, "real")
+    cfg = FreeSurface(scan=True, scan_min_div=floor)
+    fs = free_surface.detect(st, kind == FLUID, cfg, P.x, T)
+    tip = 39                                    # the tongue's top row, last column
+    assert indicators(st)[0][tip] < 1.5
+    assert bool(fs.surface[tip]) is tip_is_surface

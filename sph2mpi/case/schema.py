@@ -242,6 +242,8 @@ class FreeSurface:
     min_neighbors: Int = key(8, "fewer neighbours than this: splash particle", ge=0)
     scan: Bool = key(False, "confirm each candidate by a real-space scan of the cone of 45 degrees around "
                      "its outward normal (Marrone et al. 2010)")
+    scan_min_div: Real = key(1.5, "with scan: a candidate with d below this is a free-surface particle whatever "
+                             "the scan sees (sph2mpi.isph.free_surface)", ge=0, lt=2)
     pressure: one_of(SURFACE_PRESSURES) = key("zero", title="free-surface pressure", description=(
         "Dirichlet value of the free-surface particles: 0 (the seed's), rho g dx / (2 alpha), or rho g V / "
         "(2 dx) with V their real volume (sph2mpi.isph.free_surface)"))
@@ -250,6 +252,9 @@ class FreeSurface:
     def _check(self):
         if not self.splash < self.threshold:
             refuse("splash", f"must be < free_surface.threshold = {self.threshold:g}", got=self.splash)
+        if not self.scan_min_div <= self.threshold:
+            refuse("scan_min_div", f"must be <= free_surface.threshold = {self.threshold:g}",
+                   got=self.scan_min_div)
         return self
 
 

@@ -3,7 +3,12 @@ condition of the PPE, and its value.
 
 A fluid particle is on the surface when its position divergence ``div r_i < threshold`` (1.7 of
 2 in 2D), a splash particle when ``div r_i < splash`` or it has fewer than ``min_neighbors``
-neighbours; ``scan: true`` adds the cone scan of :func:`sph2mpi.core.operators.surface_scan`.
+neighbours; ``scan: true`` adds the cone scan of :func:`sph2mpi.core.operators.surface_scan`,
+which may keep a candidate interior only when ``div r_i >= scan_min_div`` (1.5): a shore's
+second row, un-flagged by the scan, has 1.64-1.70 (still 1:19.85 beach, dx = 1 cm), the surface
+particles it confirms 1.02-1.50; below the floor a fluid particle seen in the cone (a splash
+above a thin run-up tongue) hid the tongue's tip, whose interior PPE rows then blew up (breaking
+run-up on the 1:19.85 beach, dx = 2 cm, -7.4e5 Pa at t = 3.13 s, measured).
 ``free_surface.pressure`` takes one of :data:`SURFACE_PRESSURES`.
 """
 
@@ -60,6 +65,7 @@ def detect(st, fluid, cfg, real_pos, transform):
     surface = fo & (div_r < cfg.threshold)
     if cfg.scan:
         xo, zo = real_pos[:n, 0], real_pos[:n, 1]
-        surface = splash | surface_scan(st, surface, fluid, real_pos, transform.s(xo, zo),
-                                        transform.alpha(xo))
+        surface = (splash | (surface & (div_r < cfg.scan_min_div))
+                   | surface_scan(st, surface, fluid, real_pos, transform.s(xo, zo),
+                                  transform.alpha(xo)))
     return Surface(surface, splash, number_density)
