@@ -11,8 +11,9 @@ frames and gauge CSV:
   the lab's 0.074-0.078 (H/d 0.018-0.019; goal within 10 % of 0.076) and 0.51-0.55 (H/d
   0.27-0.32, breaking; goal within 10 % of 0.53), from ../shared/data/synolakis1987_runup_1in19.85;
 * free-surface profiles at the lab's and the analytic solution's times (t/T = 30 ... 70, T =
-  sqrt(d/g)): eta(x) from the frame nearest each time (the highest fluid particle with two fluid
-  neighbours within dx of the point plus half its real height; on a dry point the bed), RMSE of
+  sqrt(d/g)): eta(x) from the frame nearest each time (the top of the highest fluid particle's
+  cell within dx of the point, among those with two fluid neighbours; on a dry point the bed),
+  RMSE of
   eta/d over the lab points and over the analytic points wet in the solution
   (../shared/data/synolakis1987_bp1_analytic; H/d = 0.019 there, 0.0185 in the lab and here);
 * plots: profiles over the lab points, the shoreline x(t), the particles at the largest run-up.
@@ -38,14 +39,16 @@ NB, BR = "runup_synolakis_nonbreaking", "runup_synolakis_breaking"
 
 #: name -> (case, --set pairs)
 VARIANTS = {
+    "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"]),
     "nb_sigma12_dx2": (NB, []),
-    "nb_sigma8_dx4": (NB, ["resolution.dx=0.04", "transform.H_hat=0.32", "transform.D_min=0.08"]),
+    "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"]),
     "nb_uniform_dx1": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.01"]),
     "nb_uniform_dx2": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
     "nb_ellipsoidal4_dx2": (NB, ["transform.kind=bottom_fitted_ellipsoidal", "transform.alpha=4"]),
     "br_sigma16_dx1": (BR, []),
     "br_uniform_dx1": (BR, ["transform.kind=bottom_fitted"]),
     "br_uniform_dx2": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
+    "br_sigma8_dx2": (BR, ["resolution.dx=0.02"]),
 }
 #: the lab's maximum run-up R/d for each case's H/d band, and the goals' centre
 LAB_BANDS = {NB: (0.018, 0.019, 0.076), BR: (0.27, 0.32, 0.53)}
@@ -124,16 +127,25 @@ class Run:
         return self.frames[k] if abs(times[k] / self.T - t_over_T) < 0.5 else None
 
     def surface(self, frame, x_lab_over_d):
-        """eta/d at the points: water level where wet, the bed where dry."""
-        from sph2mpi.core.particles import Particles
-        from sph2mpi.io.diagnostics import water_levels
-        n = len(frame["position"])
-        P = Particles(frame["position"], frame["velocity"], frame["pressure"], frame["kind"],
-                      frame["id"], frame["volume"])
+        """eta/d at the points: the top of the highest fluid particle's cell (its real position
+        plus half its real height V / dx) among the particles within dx of the point that have
+        two fluid neighbours within the kernel support (analysis space); the bed where none."""
+        from scipy.spatial import cKDTree
         dx = self.case.resolution.dx
-        xs = self.x_real(x_lab_over_d)
+        f = frame["kind"] == 0
+        x, z = frame["position"][f, 0], frame["position"][f, 1]
+        top = z + self.transform.volume_real(x, frame["volume"][f]) / (2.0 * dx)
+        ph = np.column_stack((x, self.transform.to_analysis(x, z)))
         rc = 2.0 * self.case.resolution.smoothing_length
-        level = water_levels(P, self.transform, xs, dx, rc, min_neighbors=2)
+        counts = cKDTree(ph).query_ball_point(ph, rc, return_length=True) - 1
+        keep = counts >= 2
+        x, top = x[keep], top[keep]
+        order = np.argsort(x)
+        x, top = x[order], top[order]
+        xs = np.atleast_1d(self.x_real(x_lab_over_d))
+        lo = np.searchsorted(x, xs - dx)
+        hi = np.searchsorted(x, xs + dx)
+        level = np.array([top[a:b].max() if b > a else np.nan for a, b in zip(lo, hi)])
         bed = self.transform.bottom.h(xs)
         return (np.where(np.isnan(level), bed, level) - self.d) / self.d
 
