@@ -63,7 +63,27 @@ def run(name, ranks):
         cmd += ["--set", p]
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
     print(" ".join(cmd), flush=True)
-    return subprocess.call(cmd, env=env)
+    os.makedirs(RUNS, exist_ok=True)
+    with open(os.path.join(RUNS, name + ".log"), "w") as log:     # the console, for the wall time
+        log.write(" ".join(cmd) + "\n")
+        p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                             text=True)
+        for line in p.stdout:
+            sys.stdout.write(line)
+            log.write(line)
+        return p.wait()
+
+
+def wall_time(name):
+    """The run's wall time [s] and rank count from its console log (nan, 0 when not there)."""
+    import re
+    try:
+        text = open(os.path.join(RUNS, name + ".log")).read()
+    except OSError:
+        return float("nan"), 0
+    m = re.findall(r"\((\d+) steps, ([0-9.]+) s wall", text)
+    ranks = re.findall(r"mpirun -n (\d+)", text)
+    return (float(m[-1][1]) if m else float("nan")), (int(ranks[0]) if ranks else 1)
 
 
 def lab_runup(case):
@@ -113,7 +133,7 @@ class Run:
         self.T = math.sqrt(self.d / self.case.physics.gravity)
         xs = np.linspace(self.case.domain.x_min, self.case.domain.x_max, 200001)
         self.x_shore = float(xs[np.argmax(self.transform.bottom.h(xs) >= self.d)])   # x_lab = 0
-        self.wall_s = float(self.frames[-1]["attrs"].get("wall_s", float("nan")))
+        self.wall_s, self.ranks = wall_time(name)
 
     def x_lab(self, x):
         return (self.x_shore - np.asarray(x)) / self.d
@@ -174,6 +194,7 @@ def report(names):
         row = {"variant": name, "case": case, "transform": r.case.transform.kind,
                "dx": r.case.resolution.dx, "particles": r.n_particles,
                "steps": r.frames[-1]["step"], "t_end_over_T": r.frames[-1]["time"] / r.T,
+               "wall_s": r.wall_s, "ranks": r.ranks,
                "R_over_d": R, "t_R_over_T": t_R / r.T,
                "R_goal": LAB_BANDS[case][2], "R_error": R / LAB_BANDS[case][2] - 1.0}
         if case == NB:

@@ -167,3 +167,21 @@ def test_a_drop_above_a_tongue_does_not_hide_its_tip(floor, tip_is_surface):
     tip = 39                                    # the tongue's top row, last column
     assert indicators(st)[0][tip] < 1.5
     assert bool(fs.surface[tip]) is tip_is_surface
+
+
+def test_the_shoreline_gauge_writes_its_columns(tmp_path):
+    """output.shoreline adds shoreline_x, shoreline_z to the gauge CSV; still water reads the
+    still level; the column names are reserved."""
+    from sph2mpi.case import CaseError
+    from sph2mpi.io.frames import read_gauges
+    over = {"output": {"directory": str(tmp_path), "gauge_interval": 0.05,
+                       "shoreline": {"landward": "+x"}}}
+    sim = load_case(CASES / "still_beach.yaml", quick=True, overrides=over)
+    sim.run(end=0.1, quiet=True)
+    g = read_gauges(tmp_path)
+    assert list(g) == ["time", "shoreline_x", "shoreline_z"] and len(g["time"]) == 3
+    np.testing.assert_allclose(g["shoreline_z"], 0.1, atol=1e-9)
+    assert np.all(np.abs(g["shoreline_x"] - 2.27) < 1e-9)    # the last column at least dx/2 deep
+    with pytest.raises(CaseError, match="reserved for the shoreline gauge"):
+        load_case(CASES / "still_beach.yaml", quick=True,
+                  overrides={"output": {"gauges": [{"name": "shoreline_x", "x": 1.0}]}})
