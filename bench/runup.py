@@ -1,7 +1,7 @@
 """Solitary-wave run-up on the 1:19.85 beach against Synolakis (1987) (NTHMP BP1 and BP4).
 
     ./run bench runup run VARIANT [--ranks 2]   # one run, mpirun -n 2, into runs/bench_runup/
-    ./run bench runup report [VARIANT ...]      # bench/results/runup.csv and runup_*.png
+    ./run bench runup report [VARIANT ...]      # bench/results/runup.csv, .md and runup_*.png
 
 Variants (``VARIANTS``): the shipped cases cases/runup_synolakis_nonbreaking.yaml and
 _breaking.yaml with ``--set`` overrides (map, resolution). ``report`` reads each finished run's
@@ -40,6 +40,7 @@ NB, BR = "runup_synolakis_nonbreaking", "runup_synolakis_breaking"
 #: name -> (case, --set pairs)
 VARIANTS = {
     "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"]),
+    "nb_sigma6_dx4_xsph0.01": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.01"]),
     "nb_sigma12_dx2": (NB, []),
     "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"]),
     "nb_uniform_dx1": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.01"]),
@@ -220,6 +221,20 @@ def report(names):
         w = csv.DictWriter(fh, keys)
         w.writeheader()
         w.writerows(rows)
+    with open(os.path.join(OUT, "runup.md"), "w") as fh:         # the table docs/validation.md shows
+        fh.write("| variant | particles | ranks | wall [s] | R/d (lab) | R error | profile RMSE / d at "
+                 "t/T = 30, 40, 50, 60, 70 (lab) | RMSE / d vs analytic, t/T = 35-70 |\n"
+                 "|---|---|---|---|---|---|---|---|\n")
+        for row in rows:
+            lo, hi, _ = LAB_BANDS[row["case"]]
+            lab_R = lab_runup(row["case"])[1]
+            prof = (", ".join(f"{row[f'rmse_lab_t{t}']:.4f}" for t in (30, 40, 50, 60, 70))
+                    if "rmse_lab_t30" in row else "- (no lab profiles)")
+            ana = [row[f"rmse_analytic_t{t}"] for t in range(35, 75, 5) if f"rmse_analytic_t{t}" in row]
+            fh.write(f"| {row['variant']} | {row['particles']} | {row['ranks']} | {row['wall_s']:.0f} | "
+                     f"{row['R_over_d']:.3f} ({lab_R.min():.3f}-{lab_R.max():.3f}) | "
+                     f"{100 * row['R_error']:+.0f} % | {prof} | "
+                     + (f"{min(ana):.4f}-{max(ana):.4f}" if ana else "-") + " |\n")
     nb = [r for r in runs if VARIANTS[r.name][0] == NB]
     if nb:
         fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
@@ -241,6 +256,23 @@ def report(names):
         axes[-1].invert_xaxis()
         fig.tight_layout()
         fig.savefig(os.path.join(OUT, "runup_profiles_nonbreaking.png"), dpi=110)
+    br = [r for r in runs if VARIANTS[r.name][0] == BR]
+    if br:                             # no lab profiles for this case in the data: the runs only
+        fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
+        xs = np.linspace(-12.0, 20.0, 641)
+        for ax, t in zip(axes, (15, 20, 25, 30)):
+            for r in br:
+                fr = r.frame_at(t)
+                if fr is not None:
+                    ax.plot(xs, r.surface(fr, xs), lw=1, label=r.name)
+            ax.plot(xs, np.maximum(-xs / 19.85, -1.0), color="0.6", lw=0.8)
+            ax.set_ylim(-0.1, 0.7)
+            ax.set_ylabel(f"eta/d, t/T = {t}")
+        axes[0].legend(fontsize=7)
+        axes[-1].set_xlabel("x/d (from the initial shoreline, offshore positive)")
+        axes[-1].invert_xaxis()
+        fig.tight_layout()
+        fig.savefig(os.path.join(OUT, "runup_profiles_breaking.png"), dpi=110)
     fig, ax = plt.subplots(figsize=(8, 4))
     for r in runs:
         g = r.gauges
@@ -254,6 +286,15 @@ def report(names):
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "runup_shoreline.png"), dpi=110)
+    fig, ax = plt.subplots(figsize=(8, 4))             # the shoreline x(t), lab coordinates
+    for r in runs:
+        ax.plot(r.gauges["time"] / r.T, r.x_lab(r.gauges["shoreline_x"]), lw=1, label=r.name)
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("shoreline x / d (offshore positive)")
+    ax.invert_yaxis()
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "runup_shoreline_x.png"), dpi=110)
     for r in runs:                     # the tongue at the largest run-up
         R, t_R = r.runup()
         fr = min(r.frames, key=lambda f: abs(f["time"] - t_R))
@@ -270,7 +311,7 @@ def report(names):
         ax.set_ylabel("z [m]")
         fig.tight_layout()
         fig.savefig(os.path.join(OUT, f"runup_tongue_{r.name}.png"), dpi=110)
-    print(f"wrote {OUT}/runup.csv and the plots")
+    print(f"wrote {OUT}/runup.csv, runup.md and the plots")
     return 0
 
 
