@@ -166,6 +166,31 @@ def test_ds_matches_pairwise_reference():
     assert both.any()
 
 
+def test_ds_pair_distance_from_the_particles_sizes():
+    """DS's pair distance is the mean of the particles' own (ds_distances: d_DS sqrt(V_hat)/dx
+    below dx^2, d_DS above), against a pairwise numpy reference; on a full lattice it is d_DS."""
+    from sph2mpi.isph.stabilisation import ds_distances
+    pos, vol = jittered_lattice(8, 8, 0.01, jitter=0.45, seed=3)
+    vol = vol * np.random.default_rng(5).uniform(0.3, 1.3, len(pos))
+    st = stencil(pos, vol, 0.01)
+    mass = np.ones(len(pos))
+    movable = np.ones(len(pos), dtype=bool)
+    d_i = ds_distances(vol, 0.008, 0.01)
+    np.testing.assert_array_equal(ds_distances(np.full(4, 1e-4), 0.008, 0.01), 0.008)
+    small = vol < 1e-4
+    np.testing.assert_allclose(d_i[small], 0.008 * np.sqrt(vol[small]) / 0.01, rtol=1e-15)
+    got = ds_velocity(st, mass, movable, d_i, 1e-3)
+    i, j = st.nl.pairs()
+    rij = pos[j] - pos[i]
+    r = np.linalg.norm(rij, axis=1)
+    dij = 0.5 * (d_i[i] + d_i[j])
+    close = (r < dij) & (i != j)
+    ref = np.zeros_like(got)
+    np.add.at(ref, i[close], -(0.5 * (dij - r) / 1e-3 / r)[close, None] * rij[close])
+    assert close.sum() > 5 and (close != ((r < 0.008) & (i != j))).any()   # sizes matter here
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15)
+
+
 @pytest.mark.parametrize("field, value, words", [
     ("v", 1e3, "velocity above the bound at step 7, t = 0.125 s"),
     ("v", np.nan, "non-finite state at step 7, t = 0.125 s"),
