@@ -40,12 +40,7 @@ NB, BR = "runup_synolakis_nonbreaking", "runup_synolakis_breaking"
 #: name -> (case, --set pairs)
 VARIANTS = {
     "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"]),
-    "nb_sigma6_dx4_xsph0.05": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.05"]),
-    "nb_sigma12_dx2_xsph0.05": (NB, ["stabilisation.xsph.epsilon=0.05"]),
-    "nb_uniform_dx2_xsph0.05": (NB, ["transform.kind=bottom_fitted", "stabilisation.xsph.epsilon=0.05"]),
-    "br_uniform_dx2_xsph0.05": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02",
-                                     "stabilisation.xsph.epsilon=0.05"]),
-    "br_sigma8_dx2_xsph0.05": (BR, ["resolution.dx=0.02", "stabilisation.xsph.epsilon=0.05"]),
+    "nb_sigma6_dx4_xsph0.01": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.01"]),
     "nb_sigma12_dx2": (NB, []),
     "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"]),
     "nb_uniform_dx1": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.01"]),

@@ -34,7 +34,7 @@ stabilisation:
   gamma: 0.0               # as cases/still_beach.yaml
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true}    # on the stored velocity, walls: none (epsilon 0.05: run before the run-up's 0.01)
+  xsph: {enabled: true}    # on the stored velocity, walls: none
 
 time:
   end: 12.0                # [s]

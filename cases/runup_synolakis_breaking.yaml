@@ -43,7 +43,7 @@ stabilisation:
   gamma: 0.0               # as cases/still_beach.yaml
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true, epsilon: 0.01}   # as cases/runup_synolakis_nonbreaking.yaml
+  xsph: {enabled: true}    # on the stored velocity, walls: none (cases/runup_synolakis_nonbreaking.yaml)
 
 time:
   end: 8.828               # 70 T [s]

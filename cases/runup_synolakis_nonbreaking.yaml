@@ -48,9 +48,8 @@ stabilisation:
   ds: {enabled: true}
   # XSPH on the stored velocity (target: velocity): with target: advection a projection mode at
   # the shore grows by 1.9 % per step from round-off (still water, dx = 4 cm, measured); walls:
-  # none, because mirror damps waves (issue 22); epsilon 0.01, because 0.05 drags the run-up
-  # tongue's tip back to its slower neighbours (R/d 0.065 against 0.079 at dx = 4 cm, measured).
-  xsph: {enabled: true, epsilon: 0.01}
+  # none, because mirror damps waves (issue 22).
+  xsph: {enabled: true}
 
 time:
   end: 13.115              # 75 T [s]

@@ -43,7 +43,7 @@ stabilisation:
   gamma: 0.0
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true, epsilon: 0.01}   # as the run-up cases: the stored velocity, no wall mirror
+  xsph: {enabled: true}    # on the stored velocity, walls: none (as the run-up cases)
 
 time:
   end: 2.02                # 20 sqrt(d/g) [s]

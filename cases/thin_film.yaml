@@ -31,7 +31,7 @@ stabilisation:
   gamma: 0.0
   ops: {enabled: true}
   ds: {enabled: true}
-  xsph: {enabled: true, epsilon: 0.01}   # as the run-up cases: the stored velocity, no wall mirror
+  xsph: {enabled: true}    # on the stored velocity, walls: none (as the run-up cases)
 
 time:
   end: 0.9                 # 20 sqrt(h_film/g) [s] for the 2 cm film
