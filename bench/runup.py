@@ -40,6 +40,7 @@ NB, BR = "runup_synolakis_nonbreaking", "runup_synolakis_breaking"
 #: name -> (case, --set pairs)
 VARIANTS = {
     "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"]),
+    "nb_sigma6_dx4_xsph0.03": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.03"]),
     "nb_sigma6_dx4_xsph0.01": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.01"]),
     "nb_sigma12_dx2": (NB, []),
     "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"]),
