@@ -6,9 +6,9 @@
 # it meets the plain (H/d there ~ 0.5) and floods it as a bore. The map keeps H_hat / dx = 10
 # rows in every column whatever the depth: real vertical spacing 5 cm offshore (alpha = 0.5),
 # 1 cm on the plain (alpha = 2.5); uniform particles at dx = 2.5 cm would need 20 rows offshore
-# and have 4 on the plain. The plain is wet, not dry land: a still shoreline (a wedge of water
-# thinning to nothing on a beach) is not stable in this solver on any map (three rows or fewer:
-# the PPE cannot tell interior from surface particles; 0.4-0.8 m/s within 0.3 s, README).
+# and have 4 on the plain. The plain is wet, not dry land: when this case was made a still
+# shoreline was not stable (0.4-0.8 m/s within 0.3 s); issue 18 fixed that with the settings of
+# cases/still_beach.yaml, and a dry plain for this case is not done yet.
 # The bore reaches x = 28.1 m by t = 12.5 s, where the case ends: later (run to 14 s, 2 ranks) the
 # flow at the plain's edge (x = 21.1-21.5 m) grows from 0.45 m/s at 12.5 s to 1.1 m/s at 12.75 s
 # and 6 m/s at 13.75 s, throwing particles 1 m up (open, README).
