@@ -48,7 +48,7 @@ VARIANTS = {
     "nb_uniform_dx2": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
     "nb_ellipsoidal4_dx2": (NB, ["transform.kind=bottom_fitted_ellipsoidal", "transform.alpha=4"]),
     "br_sigma16_dx1": (BR, []),
-    "br_uniform_dx1": (BR, ["transform.kind=bottom_fitted"]),
+    "br_uniform_dx1": (BR, ["transform.kind=bottom_fitted", "time.end=6.306"]),   # to 50 T
     "br_uniform_dx2": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
     "br_sigma8_dx2": (BR, ["resolution.dx=0.02"]),
 }
