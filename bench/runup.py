@@ -238,42 +238,16 @@ def report(names):
                      + (f"{min(ana):.4f}-{max(ana):.4f}" if ana else "-") + " |\n")
     nb = [r for r in runs if VARIANTS[r.name][0] == NB]
     if nb:
-        fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
-        for ax, t in zip(axes, (30, 40, 50, 60, 70)):
-            xl, eta = lab[t]
-            ax.plot(xl, eta, "k.", ms=4, label="lab (Synolakis 1987)")
+        def lab_and_analytic(ax, t):
+            ax.plot(*lab[t], "k.", ms=4, label="lab (Synolakis 1987)")
             if t in ana:
                 ax.plot(*ana[t], "k--", lw=1, label="analytic (H/d = 0.019)")
-            xs = np.linspace(-3.0, 25.0, 561)
-            for r in nb:
-                fr = r.frame_at(t)
-                if fr is not None:
-                    ax.plot(xs, r.surface(fr, xs), lw=1, label=r.name)
-            ax.plot(xs, np.maximum(-xs / 19.85, -1.0), color="0.6", lw=0.8)
-            ax.set_ylim(-0.02, 0.08)
-            ax.set_ylabel(f"eta/d, t/T = {t}")
-        axes[0].legend(fontsize=7, ncol=2)
-        axes[-1].set_xlabel("x/d (from the initial shoreline, offshore positive)")
-        axes[-1].invert_xaxis()
-        fig.tight_layout()
-        fig.savefig(os.path.join(OUT, "runup_profiles_nonbreaking.png"), dpi=110)
+        profile_panels(plt, nb, (30, 40, 50, 60, 70), np.linspace(-3.0, 25.0, 561), (-0.02, 0.08),
+                       "runup_profiles_nonbreaking.png", lab_and_analytic)
     br = [r for r in runs if VARIANTS[r.name][0] == BR]
     if br:                             # no lab profiles for this case in the data: the runs only
-        fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
-        xs = np.linspace(-12.0, 20.0, 641)
-        for ax, t in zip(axes, (15, 20, 25, 30)):
-            for r in br:
-                fr = r.frame_at(t)
-                if fr is not None:
-                    ax.plot(xs, r.surface(fr, xs), lw=1, label=r.name)
-            ax.plot(xs, np.maximum(-xs / 19.85, -1.0), color="0.6", lw=0.8)
-            ax.set_ylim(-0.1, 0.7)
-            ax.set_ylabel(f"eta/d, t/T = {t}")
-        axes[0].legend(fontsize=7)
-        axes[-1].set_xlabel("x/d (from the initial shoreline, offshore positive)")
-        axes[-1].invert_xaxis()
-        fig.tight_layout()
-        fig.savefig(os.path.join(OUT, "runup_profiles_breaking.png"), dpi=110)
+        profile_panels(plt, br, (15, 20, 25, 30), np.linspace(-12.0, 20.0, 641), (-0.1, 0.7),
+                       "runup_profiles_breaking.png")
     fig, ax = plt.subplots(figsize=(8, 4))
     for r in runs:
         g = r.gauges
@@ -314,6 +288,26 @@ def report(names):
         fig.savefig(os.path.join(OUT, f"runup_tongue_{r.name}.png"), dpi=110)
     print(f"wrote {OUT}/runup.csv, runup.md and the plots")
     return 0
+
+
+def profile_panels(plt, runs, times, xs, ylim, name, data=None):
+    """One panel of eta/d against x_lab/d per time: each run's surface, the bed, ``data(ax, t)``."""
+    fig, axes = plt.subplots(len(times), 1, figsize=(9, 2.4 * len(times)), sharex=True)
+    for ax, t in zip(axes, times):
+        if data is not None:
+            data(ax, t)
+        for r in runs:
+            fr = r.frame_at(t)
+            if fr is not None:
+                ax.plot(xs, r.surface(fr, xs), lw=1, label=r.name)
+        ax.plot(xs, np.maximum(-xs / 19.85, -1.0), color="0.6", lw=0.8)
+        ax.set_ylim(*ylim)
+        ax.set_ylabel(f"eta/d, t/T = {t}")
+    axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("x/d (from the initial shoreline, offshore positive)")
+    axes[-1].invert_xaxis()
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, name), dpi=110)
 
 
 def main():

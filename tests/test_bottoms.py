@@ -264,7 +264,7 @@ def test_kinks_exactly_two_widths_apart_are_allowed():
 def test_piecewise_linear_numba_rows_match_numpy_reference(name):
     """The compiled kink sums equal METHOD.md §9.3's formulas written with the module's numpy
     smoothstep functions, on both sides of and inside every smoothing window."""
-    from sph2mpi.core import bottoms as B
+    from sph2mpi.core import piecewise_bed as B
     b, (lo, hi), _ = CASES[name]
     x = np.concatenate((np.random.default_rng(2).uniform(lo, hi, 4000), b.kinks[0],
                         b.kinks[0] - b.smooth_width, b.kinks[0] + b.smooth_width))
