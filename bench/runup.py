@@ -51,6 +51,17 @@ VARIANTS = {
     "br_uniform_dx1": (BR, ["transform.kind=bottom_fitted", "time.end=6.306"]),   # to 50 T
     "br_uniform_dx2": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
     "br_sigma8_dx2": (BR, ["resolution.dx=0.02"]),
+    "br_uniform_dx1_dsplane": (BR, ["transform.kind=bottom_fitted", "time.end=6.306",
+                                    "stabilisation.ds.walls=plane"]),
+    "nb_sigma6_dx4_dsplane": (NB, ["resolution.dx=0.04", "stabilisation.ds.walls=plane"]),
+    "br_uniform_dx2_dsplane_smooth": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02",
+                                           "stabilisation.ds.walls=plane",
+                                           "physics.bed_friction.kind=log_law"]),
+    "br_uniform_dx1_dsplane_smooth": (BR, ["transform.kind=bottom_fitted", "time.end=6.306",
+                                           "stabilisation.ds.walls=plane",
+                                           "physics.bed_friction.kind=log_law"]),
+    "nb_sigma6_dx4_dsplane_smooth": (NB, ["resolution.dx=0.04", "stabilisation.ds.walls=plane",
+                                          "physics.bed_friction.kind=log_law"]),
 }
 #: the lab's maximum run-up R/d for each case's H/d band, and the goals' centre
 LAB_BANDS = {NB: (0.018, 0.019, 0.076), BR: (0.27, 0.32, 0.53)}

@@ -42,7 +42,7 @@ stabilisation:
   # (docs/validation.md#the-still-shoreline).
   gamma: 0.0
   ops: {enabled: true}
-  ds: {enabled: true}
+  ds: {enabled: true, walls: plane}   # DS keeps particles off the bed line: no DS bed friction
   xsph: {enabled: true}    # on the stored velocity, walls: none (as the run-up cases)
 
 time:

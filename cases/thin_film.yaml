@@ -30,7 +30,7 @@ free_surface: {pressure: half_particle, scan: true}   # as cases/still_beach.yam
 stabilisation:
   gamma: 0.0
   ops: {enabled: true}
-  ds: {enabled: true}
+  ds: {enabled: true, walls: plane}   # DS keeps particles off the bed line: no DS bed friction
   xsph: {enabled: true}    # on the stored velocity, walls: none (as the run-up cases)
 
 time:

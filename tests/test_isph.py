@@ -191,6 +191,39 @@ def test_ds_pair_distance_from_the_particles_sizes():
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15)
 
 
+def test_ds_wall_planes_replace_the_dummy_pairs():
+    """``ds.walls: plane``: the pairs with immovable partners are left out and a fluid row nearer
+    than c_i to the bed z_hat = 0 or a side wall is pushed back to c_i along that wall's normal
+    (numpy reference); fluid-fluid pairs are as with ``walls: pair``."""
+    from sph2mpi.isph.stabilisation import ds_wall_planes
+    pos, vol = jittered_lattice(8, 8, 0.01, jitter=0.45, seed=2)
+    pos = pos - pos.min(axis=0) + 0.004 * np.array([1.0, -1.0])    # some rows below z_hat = 0
+    st = stencil(pos, vol, 0.01)
+    mass = np.ones(len(pos))
+    movable = pos[:, 1] > 0.008                                     # the lowest rows immovable
+    got = ds_velocity(st, mass, movable, 0.008, 1e-3, wall_pairs=False)
+    i, j = st.nl.pairs()
+    rij = pos[j] - pos[i]
+    r = np.linalg.norm(rij, axis=1)
+    close = (r < 0.008) & (i != j) & movable[i] & movable[j]
+    ref = np.zeros_like(got)
+    np.add.at(ref, i[close], -(0.5 * (0.008 - r) / 1e-3 / r)[close, None] * rij[close])
+    assert close.sum() > 5 and ((r < 0.008) & (i != j) & movable[i] & ~movable[j]).any()
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15)
+    pos = pos - np.array([0.0, 0.01])                               # rows on both sides of the bed
+    fluid = np.arange(len(pos)) % 7 != 0
+    c = np.linspace(0.001, 0.006, len(pos))
+    x_min, x_max = 0.01, pos[:, 0].max() - 0.01
+    push = ds_wall_planes(pos, fluid, c, x_min, x_max, 1e-3)
+    ref = np.zeros_like(push)
+    for k in np.flatnonzero(fluid):
+        x, z = pos[k]
+        ref[k, 1] = max(c[k] - z, 0.0) / 1e-3
+        ref[k, 0] = max(c[k] - (x - x_min), 0.0) / 1e-3 - max(c[k] - (x_max - x), 0.0) / 1e-3
+    assert (ref[:, 1] > 0).sum() > 2 and (ref[:, 0] > 0).any() and (ref[:, 0] < 0).any()
+    np.testing.assert_allclose(push, ref, rtol=1e-12, atol=1e-12)
+
+
 @pytest.mark.parametrize("field, value, words", [
     ("v", 1e3, "velocity above the bound at step 7, t = 0.125 s"),
     ("v", np.nan, "non-finite state at step 7, t = 0.125 s"),

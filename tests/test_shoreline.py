@@ -185,3 +185,21 @@ def test_the_shoreline_gauge_writes_its_columns(tmp_path):
     with pytest.raises(CaseError, match="reserved for the shoreline gauge"):
         load_case(CASES / "still_beach.yaml", quick=True,
                   overrides={"output": {"gauges": [{"name": "shoreline_x", "x": 1.0}]}})
+
+
+@pytest.mark.parametrize("rows", [2, 4])
+def test_a_film_slides_over_a_flat_bed_without_bed_friction(tmp_path, rows):
+    """A film of 2 or 4 rows, 30 cm long, moving at 1 m/s over a flat bed (cases/thin_film.yaml,
+    DS ``walls: plane``) keeps its momentum within 2 % over 0.4 s (the physical loss at nu = 1e-6
+    is below 1e-4; DS ``walls: pair`` loses 14 % with two rows, 10 % with four), and no particle
+    leaves the film's height by more than one spacing (no splashes kicked off the bed)."""
+    level = 0.01 * rows
+    sim = scene("thin_film", tmp_path, level=level, width=2.0, time={"end": 0.4, "dt_max": 1e-3},
+                fluid=[{"x": [0.2, 0.5], "level": level, "velocity": [1.0, 0.0]}])
+    while sim.t < sim.case.time.end - 1e-12:
+        sim.step(until=sim.case.time.end)
+    P = sim.particles
+    f = P.kind == FLUID
+    assert f.sum() == 30 * rows
+    assert np.mean(P.v[f, 0]) >= 0.98, np.mean(P.v[f, 0])
+    assert P.x[f, 1].max() <= level + 0.01

@@ -29,7 +29,8 @@ from sph2mpi.isph.advection import PARTICLE_MASSES
 from sph2mpi.isph.boundaries import WALL_SOURCES
 from sph2mpi.isph.free_surface import SURFACE_PRESSURES
 from sph2mpi.isph.schemes import MOMENTS, SCHEMES
-from sph2mpi.isph.stabilisation import XSPH_TARGETS, XSPH_WALLS
+from sph2mpi.isph.bed_friction import BED_FRICTION
+from sph2mpi.isph.stabilisation import DS_WALLS, XSPH_TARGETS, XSPH_WALLS
 from sph2mpi.scene.layout import ROW_LAYOUTS
 from sph2mpi.scene.waves import WAVES
 
@@ -229,10 +230,27 @@ class FluidRegion:
 
 
 @section
+class BedFriction:
+    kind: one_of(BED_FRICTION) = key("none", "the bed's wall shear on the bottom-row particles "
+                                     "(sph2mpi.isph.bed_friction): none, or the log law of the wall",
+                                     title="bed friction")
+    roughness: Real = key(0.0, "equivalent sand roughness k_s [m] of the bed (0: smooth)", ge=0)
+
+
+@section
 class Physics:
     rho: Real = key(1000.0, "reference density rho0 [kg/m^3]", gt=0)
     nu: Real = key(1.0e-6, "kinematic viscosity [m^2/s]", ge=0)
     gravity: Real = key(9.81, "gravitational acceleration g [m/s^2], pointing to -z", ge=0)
+    bed_friction: BedFriction = sub(BedFriction, "wall shear of the bed's unresolved boundary layer")
+
+    @model_validator(mode="after")
+    def _check(self):
+        f = self.bed_friction
+        if f.kind != "none" and f.roughness == 0 and self.nu == 0:
+            refuse("bed_friction.roughness", "0 (a smooth bed) needs physics.nu > 0; give the bed a "
+                   "roughness k_s > 0 [m]", got=0)
+        return self
 
 
 @section
@@ -272,6 +290,8 @@ class OPS:
 class DS:
     enabled: Bool = key(False, "run DS every step")
     d_ds: Real = key(0.8, "minimum pair distance restored [dx]", gt=0, lt=1)
+    walls: one_of(DS_WALLS) = key("pair", "what DS keeps fluid particles from: each wall dummy "
+                                  "(pair direction), or the wall line (no bed friction)", title="DS walls")
 
 
 @section

@@ -10,6 +10,18 @@ step, in analysis space::
         dv_hat_i += -(m_j / (m_i + m_j)) (d_ij - |r_ij|) / dt  e_ij
 
 A wall/dummy partner is immovable (factor 1); equal fluid masses give 1/2. Only fluid rows move.
+
+``walls: plane`` (our choice) replaces the dummy partners by the wall lines they stand for: a fluid
+particle nearer to the analysis bed ``z_hat = 0`` (or a side wall) than ``c_i = (d_i + d_DS) / 2 -
+dx / 2`` (the pair distance to a dummy of the first row, which stands dx / 2 behind the wall) is
+pushed back to ``c_i`` along the wall's normal within one step::
+
+    dw_hat_i += (c_i - z_hat_i) / dt   for z_hat_i < c_i     (side walls alike in u_hat)
+
+A particle right above a dummy feels the same push as with ``walls: pair``; the pair direction,
+though, tilts whenever a particle sliding over the dummy lattice comes nearer than ``d_ij`` to the
+dummy ahead of it, a ratchet that acts as bed friction (measured: a two-row film sliding at 1 m/s
+over a flat bed loses 46 % of its momentum in 1 s with ``pair``; docs/validation.md).
 The pair distance ``d_ij = (d_i + d_j) / 2`` (our choice) averages the particles' own minimum
 distances ``d_i = d_DS l_i / dx`` with ``l_i = min(sqrt(V_hat_i), dx)`` the analysis size: on a
 full lattice ``d_ij = d_DS``; the thinner cells the column-fitted layout gives one- to three-row
@@ -31,6 +43,8 @@ from numba import njit
 XSPH_TARGETS = ("velocity", "advection")
 #: what the dummies contribute to XSPH: nothing, or the mirrored (no-slip) fluid velocity
 XSPH_WALLS = ("none", "mirror")
+#: what DS keeps a fluid particle from: each dummy (the pair direction), or the wall line
+DS_WALLS = ("pair", "plane")
 
 
 def ds_distances(vol_hat, d_ds, dx):
@@ -40,13 +54,26 @@ def ds_distances(vol_hat, d_ds, dx):
     return np.where(small, d_ds * np.sqrt(np.where(small, vol_hat, 0.0)) / dx, d_ds)
 
 
-def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dx, dt):
+def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dx, dt, planes=None):
     """DS's correction as real velocities ``(n_owned, 2)`` (``d_ds`` absolute, analysis space, for
     a particle of analysis size dx: :func:`ds_distances`; masses ``rho V_hat / alpha``; ``fluid``:
-    the movable rows, owned and ghost)."""
+    the movable rows, owned and ghost; ``planes``: ``(x_min, x_max)`` of the side walls for
+    ``walls: plane`` (:func:`ds_wall_planes`), None for ``walls: pair``)."""
     mass = rho * P.vol / transform.alpha(P.x[:, 0])
-    dvh = ds_velocity(st, mass, fluid, ds_distances(P.vol, d_ds, dx), dt)
+    d_i = ds_distances(P.vol, d_ds, dx)
+    dvh = ds_velocity(st, mass, fluid, d_i, dt, wall_pairs=planes is None)
+    if planes is not None:
+        n = st.nl.n_owned
+        dvh += ds_wall_planes(st.pos[:n], fluid[:n], 0.5 * (d_i[:n] + d_ds) - 0.5 * dx, *planes, dt)
     return np.column_stack((dvh[:, 0], (dvh[:, 1] - ops.s * dvh[:, 0]) / ops.alpha))
+
+
+def ds_wall_planes(pos_hat, fluid, c, x_min, x_max, dt):
+    """``walls: plane`` (module docstring): the analysis-space push ``(n, 2)`` keeping the ``fluid``
+    rows at least ``c`` (per row) from the bed ``z_hat = 0`` and the side walls ``x_min``, ``x_max``."""
+    gaps = (pos_hat[:, 1], pos_hat[:, 0] - x_min, x_max - pos_hat[:, 0])
+    bed, left, right = (np.where(fluid & (g < c), (c - g) / dt, 0.0) for g in gaps)
+    return np.column_stack((left - right, bed))
 
 
 def xsph(interp, v, fluid, eps, mirrored=None):
@@ -70,7 +97,7 @@ def xsph(interp, v, fluid, eps, mirrored=None):
     return out
 
 
-def ds_velocity(st, mass, movable, d_min, dt):
+def ds_velocity(st, mass, movable, d_min, dt, wall_pairs=True):
     """Analysis-space velocity correction ``(n_owned, 2)`` of METHOD.md §7.2.
 
     Parameters
@@ -79,16 +106,18 @@ def ds_velocity(st, mass, movable, d_min, dt):
     mass : (n_total,) particle masses; movable : (n_total,) bool (fluid).
     d_min : (n_total,) minimum distances d_i (analysis space, absolute; a pair's is the mean),
         or one number for all; dt : time step.
+    wall_pairs : False leaves the immovable partners out (``walls: plane``).
     """
     out = np.zeros((st.nl.n_owned, 2))
     d_min = np.ascontiguousarray(np.broadcast_to(np.asarray(d_min, dtype=float), mass.shape))
     _ds_rows(st.nl.indptr, st.nl.indices, st.pos, np.ascontiguousarray(mass, dtype=float),
-             np.ascontiguousarray(movable, dtype=np.bool_), d_min, float(dt), out)
+             np.ascontiguousarray(movable, dtype=np.bool_), d_min, float(dt), bool(wall_pairs),
+             out)
     return out
 
 
 @njit(cache=True)
-def _ds_rows(indptr, indices, pos, mass, movable, d_min, dt, out):
+def _ds_rows(indptr, indices, pos, mass, movable, d_min, dt, wall_pairs, out):
     for i in range(indptr.shape[0] - 1):
         if not movable[i]:
             continue
@@ -96,7 +125,7 @@ def _ds_rows(indptr, indices, pos, mass, movable, d_min, dt, out):
         az = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            if j == i:
+            if j == i or not (wall_pairs or movable[j]):
                 continue
             rx = pos[j, 0] - pos[i, 0]
             rz = pos[j, 1] - pos[i, 1]

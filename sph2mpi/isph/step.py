@@ -9,6 +9,7 @@ neighbours         stencil in analysis space (§4.2)                  :mod:`.sch
 free surface       div r flags: surface, splash (§5 step 2)          :mod:`.free_surface`
 operators          the scheme's real-space matrices; dummies (§2.6)  :mod:`.schemes`, :mod:`.boundaries`
 predictor          no-slip dummies, viscosity, gravity (steps 3-6)   :mod:`.predictor`, :mod:`.boundaries`
+                   and the optional bed friction                     :mod:`.bed_friction`
 pressure           PPE rows, global solve (steps 7-8)                :mod:`.pressure`, ``PressureSolver``
 correction         v* - dt/rho grad p (steps 9-10)                   :mod:`.correction`
 DS, XSPH           velocity stabilisation (steps 11-12)              :mod:`.stabilisation`
@@ -27,8 +28,8 @@ import numpy as np
 
 from sph2mpi.core.kernels import get_kernel
 from sph2mpi.core.particles import FLUID
-from sph2mpi.isph import (advection, checks, correction, free_surface, predictor, pressure,
-                          schemes, stabilisation)
+from sph2mpi.isph import (advection, bed_friction, checks, correction, free_surface, predictor,
+                          pressure, schemes, stabilisation)
 from sph2mpi.isph.boundaries import Dummies
 from sph2mpi.isph.checks import UnstableRun
 from sph2mpi.isph.shifting import Shifting, taylor_velocity
@@ -106,8 +107,12 @@ class ISPH:
         with phase("predictor"):
             v_copy = walls.copy(P.v)
             v_wall = halo.refresh(walls.no_slip(P.v, v_copy))
-            vstar = halo.refresh(predictor.predict(P.v, ops.lap, v_wall, fluid, c.physics.nu,
-                                                   c.physics.gravity, dt))
+            vstar = predictor.predict(P.v, ops.lap, v_wall, fluid, c.physics.nu,
+                                      c.physics.gravity, dt)
+            if c.physics.bed_friction.kind != "none":
+                vstar[:n] = bed_friction.apply(vstar[:n], P.x[:n], P.vol[:n], T, fo, c.physics.nu,
+                                               c.physics.bed_friction.roughness, self.dx, dt)
+            vstar = halo.refresh(vstar)
             vstar = halo.refresh(walls.source(vstar, v_copy, c.domain.wall_source, T, P.x, st.pos,
                                               c.domain.x_min, c.domain.x_max))
         with phase("pressure"):
@@ -141,9 +146,11 @@ class ISPH:
         s, n = self.case.stabilisation, P.n_owned
         with phase("DS"):
             if s.ds.enabled:
+                d = self.case.domain
+                planes = (d.x_min, d.x_max) if s.ds.walls == "plane" else None
                 vnew[:n] += stabilisation.ds_real_velocity(st, ops, P, fluid, self.transform,
                                                            self.case.physics.rho,
-                                                           s.ds.d_ds * self.dx, self.dx, dt)
+                                                           s.ds.d_ds * self.dx, self.dx, dt, planes)
         v_adv = vnew[:n]
         if s.xsph.enabled:
             with phase("XSPH"):
