@@ -60,6 +60,11 @@ VARIANTS = {
     "br_uniform_dx1_dsplane_smooth": (BR, ["transform.kind=bottom_fitted", "time.end=6.306",
                                            "stabilisation.ds.walls=plane",
                                            "physics.bed_friction.kind=log_law"]),
+    "br_sigma8_dx2_dsplane_smooth": (BR, ["resolution.dx=0.02", "time.end=6.306",
+                                          "stabilisation.ds.walls=plane",
+                                          "physics.bed_friction.kind=log_law"]),
+    "br_sigma16_dx1_dsplane_smooth": (BR, ["time.end=6.306", "stabilisation.ds.walls=plane",
+                                           "physics.bed_friction.kind=log_law"]),
     "nb_sigma6_dx4_dsplane_smooth": (NB, ["resolution.dx=0.04", "stabilisation.ds.walls=plane",
                                           "physics.bed_friction.kind=log_law"]),
 }

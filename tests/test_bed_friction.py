@@ -64,22 +64,29 @@ def test_the_shear_acts_along_a_sloping_bed_and_cannot_reverse_the_flow():
             assert np.sign(out[k] @ t) == np.sign(u_t) and abs(out[k] @ t) < abs(u_t)
 
 
-def test_a_film_on_a_rough_bed_decelerates_as_the_wall_shear_says(tmp_path):
-    """One row (5 mm above the bed, dx = 1 cm) sliding at 1 m/s over a flat bed with k_s = 1 mm and
-    nu = 0 (no laminar term): its mean speed after 0.3 s against the ODE du/dt = -u*(u)^2 / dx,
-    within 1 % of the loss (measured 0.03 %)."""
+@pytest.mark.parametrize("alpha, nu, ks", [(1.0, 0.0, 1e-3), (4.0, 1e-6, 0.0)])
+def test_a_film_decelerates_as_the_wall_shear_says(tmp_path, alpha, nu, ks):
+    """One row sliding at 1 m/s over a flat bed (dx = 1 cm): cells dx high (alpha = 1) over a rough
+    bed (k_s = 1 mm, nu = 0), and cells dx / 4 high (ellipsoidal alpha = 4) over a smooth one. Its
+    mean speed after 0.3 s against the ODE du/dt = -u*(u)^2 / delta, delta = dx / alpha, at
+    y = delta / 2, within 1 % of the loss (measured 0.03 % and 0.12 %). The viscous term sees slip
+    walls: with the no-slip mirror the alpha = 4 film gained 0.33 m/s^2 without the model."""
     data = yaml.safe_load((CASES / "thin_film.yaml").read_text())
     data.pop("quick")
     data["domain"].update(x_max=2.0, z_top=0.15)
-    data["fluid"] = [{"x": [0.2, 0.5], "level": 0.01, "velocity": [1.0, 0.0]}]
+    data["transform"] = {"kind": "bottom_fitted_ellipsoidal", "alpha": alpha,
+                         "bottom": {"kind": "flat"}}
+    data["fluid"] = [{"x": [0.2, 0.5], "level": 0.01 / alpha, "velocity": [1.0, 0.0]}]
     data["time"] = {"end": 0.3, "dt_max": 1e-3}
     data["output"] = {"directory": str(tmp_path), "interval": 100.0}
-    data["physics"] = {"nu": 0.0, "bed_friction": {"kind": "log_law", "roughness": 1e-3}}
+    data["physics"] = {"nu": nu, "bed_friction": {"kind": "log_law", "roughness": ks}}
     sim = load_case(data)
     while sim.t < 0.3 - 1e-12:
         sim.step(until=0.3)
     f = sim.particles.kind == FLUID
-    ode = solve_ivp(lambda t, u: -friction_velocity(u, 0.005, 0.0, 1e-3) ** 2 / 0.01, (0.0, 0.3),
+    assert f.sum() == 30
+    delta = 0.01 / alpha
+    ode = solve_ivp(lambda t, u: -friction_velocity(u, delta / 2, nu, ks) ** 2 / delta, (0.0, 0.3),
                     [1.0], rtol=1e-10, atol=1e-12).y[0, -1]
     got = sim.particles.v[f, 0].mean()
     assert 1.0 - ode > 0.1                                     # the shear matters here

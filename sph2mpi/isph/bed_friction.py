@@ -19,6 +19,12 @@ to the predictor velocity, which no time step can reverse::
     u_t <- u_t / (1 + dt u*^2 / (delta |u_t|))
 
 A bottom-row particle is one whose analysis height is below its cell's, ``z_hat < V_hat / dx``.
+
+With the model on, the viscous term sees slip walls (the dummies carry the fluid's Shepard copy,
+:meth:`~sph2mpi.isph.boundaries.Dummies.extended`, not the no-slip mirror): the model is the wall
+shear, and the no-slip mirror under a one-row film, whose stencil has no neighbour above it, gives
+a Laplacian of the wrong sign, ``+2 u / delta^2`` (measured: a one-row film at 1 m/s gains
+0.02 m/s^2 at dx = 1 cm, 0.33 m/s^2 in alpha = 4 cells 2.5 mm thick).
 """
 
 import numpy as np

@@ -106,10 +106,12 @@ class ISPH:
             walls = Dummies(ops.interp, fluid)
         with phase("predictor"):
             v_copy = walls.copy(P.v)
-            v_wall = halo.refresh(walls.no_slip(P.v, v_copy))
+            friction = c.physics.bed_friction.kind != "none"
+            # with a wall shear model the viscous term sees slip walls (the model is the shear)
+            v_wall = halo.refresh(walls.extended(P.v) if friction else walls.no_slip(P.v, v_copy))
             vstar = predictor.predict(P.v, ops.lap, v_wall, fluid, c.physics.nu,
                                       c.physics.gravity, dt)
-            if c.physics.bed_friction.kind != "none":
+            if friction:
                 vstar[:n] = bed_friction.apply(vstar[:n], P.x[:n], P.vol[:n], T, fo, c.physics.nu,
                                                c.physics.bed_friction.roughness, self.dx, dt)
             vstar = halo.refresh(vstar)
