@@ -37,36 +37,36 @@ ANALYTIC = os.path.join(DATA, "synolakis1987_bp1_analytic")
 RUNS = os.path.join(ROOT, "runs", "bench_runup")
 NB, BR = "runup_synolakis_nonbreaking", "runup_synolakis_breaking"
 
+#: the settings before issue 18's bed-friction work: DS against the dummies' pair direction (a
+#: numerical bed friction), no wall shear model
+OLD = ["stabilisation.ds.walls=pair", "physics.bed_friction.kind=none"]
+#: the shipped cases' settings since: DS against the bed line, the smooth-bed log law
+NEW = ["stabilisation.ds.walls=plane", "physics.bed_friction.kind=log_law"]
+UNIFORM = ["transform.kind=bottom_fitted"]
+TO_50T = ["time.end=6.306"]                     # breaking: to t/T = 50, past the largest run-up
+
 #: name -> (case, --set pairs)
 VARIANTS = {
-    "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"]),
-    "nb_sigma6_dx4_xsph0.03": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.03"]),
-    "nb_sigma6_dx4_xsph0.01": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.01"]),
-    "nb_sigma12_dx2": (NB, []),
-    "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"]),
-    "nb_uniform_dx1": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.01"]),
-    "nb_uniform_dx2": (NB, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
-    "nb_ellipsoidal4_dx2": (NB, ["transform.kind=bottom_fitted_ellipsoidal", "transform.alpha=4"]),
-    "br_sigma16_dx1": (BR, []),
-    "br_uniform_dx1": (BR, ["transform.kind=bottom_fitted", "time.end=6.306"]),   # to 50 T
-    "br_uniform_dx2": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02"]),
-    "br_sigma8_dx2": (BR, ["resolution.dx=0.02"]),
-    "br_uniform_dx1_dsplane": (BR, ["transform.kind=bottom_fitted", "time.end=6.306",
-                                    "stabilisation.ds.walls=plane"]),
-    "nb_sigma6_dx4_dsplane": (NB, ["resolution.dx=0.04", "stabilisation.ds.walls=plane"]),
-    "br_uniform_dx2_dsplane_smooth": (BR, ["transform.kind=bottom_fitted", "resolution.dx=0.02",
-                                           "stabilisation.ds.walls=plane",
-                                           "physics.bed_friction.kind=log_law"]),
-    "br_uniform_dx1_dsplane_smooth": (BR, ["transform.kind=bottom_fitted", "time.end=6.306",
-                                           "stabilisation.ds.walls=plane",
-                                           "physics.bed_friction.kind=log_law"]),
-    "br_sigma8_dx2_dsplane_smooth": (BR, ["resolution.dx=0.02", "time.end=6.306",
-                                          "stabilisation.ds.walls=plane",
-                                          "physics.bed_friction.kind=log_law"]),
-    "br_sigma16_dx1_dsplane_smooth": (BR, ["time.end=6.306", "stabilisation.ds.walls=plane",
-                                           "physics.bed_friction.kind=log_law"]),
-    "nb_sigma6_dx4_dsplane_smooth": (NB, ["resolution.dx=0.04", "stabilisation.ds.walls=plane",
-                                          "physics.bed_friction.kind=log_law"]),
+    "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"] + OLD),
+    "nb_sigma6_dx4_xsph0.03": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.03"] + OLD),
+    "nb_sigma6_dx4_xsph0.01": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.01"] + OLD),
+    "nb_sigma12_dx2": (NB, OLD),
+    "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"] + OLD),
+    "nb_uniform_dx1": (NB, UNIFORM + ["resolution.dx=0.01"] + OLD),
+    "nb_uniform_dx2": (NB, UNIFORM + ["resolution.dx=0.02"] + OLD),
+    "nb_ellipsoidal4_dx2": (NB, ["transform.kind=bottom_fitted_ellipsoidal", "transform.alpha=4"]
+                            + OLD),
+    "br_uniform_dx1": (BR, UNIFORM + TO_50T + OLD),
+    "br_uniform_dx2": (BR, UNIFORM + ["resolution.dx=0.02"] + OLD),
+    "br_sigma8_dx2": (BR, ["resolution.dx=0.02"] + OLD),
+    "br_uniform_dx1_dsplane": (BR, UNIFORM + TO_50T + ["stabilisation.ds.walls=plane",
+                                                       "physics.bed_friction.kind=none"]),
+    "nb_sigma6_dx4_dsplane_smooth": (NB, ["resolution.dx=0.04"] + NEW),
+    "nb_sigma12_dx2_dsplane_smooth": (NB, NEW),
+    "br_uniform_dx2_dsplane_smooth": (BR, UNIFORM + ["resolution.dx=0.02"] + NEW),
+    "br_uniform_dx1_dsplane_smooth": (BR, UNIFORM + TO_50T + NEW),
+    "br_sigma8_dx2_dsplane_smooth": (BR, ["resolution.dx=0.02"] + TO_50T + NEW),
+    "br_sigma16_dx1_dsplane_smooth": (BR, TO_50T + NEW),
 }
 #: the lab's maximum run-up R/d for each case's H/d band, and the goals' centre
 LAB_BANDS = {NB: (0.018, 0.019, 0.076), BR: (0.27, 0.32, 0.53)}

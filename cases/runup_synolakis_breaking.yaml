@@ -37,12 +37,18 @@ fluid:
     wave: {kind: solitary, height: 0.0468, x0: 2.4266, direction: 1}   # H = 0.30 d [m]
 
 scheme: proposed
+
+physics:
+  # The lab ramp's wall shear on the bottom-row particles (sph2mpi.isph.bed_friction): the log law
+  # of a smooth bed (k_s = 0 [m]); without it the tongue slides up the beach with nothing but
+  # gravity to stop it (docs/validation.md#bed-friction-numerical-and-physical).
+  bed_friction: {kind: log_law, roughness: 0.0}
 free_surface: {pressure: half_particle, scan: true}   # as cases/still_beach.yaml
 
 stabilisation:
   gamma: 0.0               # as cases/still_beach.yaml
   ops: {enabled: true}
-  ds: {enabled: true}
+  ds: {enabled: true, walls: plane}   # DS keeps particles off the bed line: no DS bed friction
   xsph: {enabled: true}    # on the stored velocity, walls: none (cases/runup_synolakis_nonbreaking.yaml)
 
 time:

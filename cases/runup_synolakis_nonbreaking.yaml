@@ -39,13 +39,19 @@ fluid:
 
 scheme: proposed
 
+physics:
+  # The lab ramp's wall shear on the bottom-row particles (sph2mpi.isph.bed_friction): the log law
+  # of a smooth bed (k_s = 0 [m]); without it the tongue slides up the beach with nothing but
+  # gravity to stop it (docs/validation.md#bed-friction-numerical-and-physical).
+  bed_friction: {kind: log_law, roughness: 0.0}
+
 # thin water at the shore (cases/still_beach.yaml): the cone scan, half_particle
 free_surface: {pressure: half_particle, scan: true}
 
 stabilisation:
   gamma: 0.0               # as cases/still_beach.yaml
   ops: {enabled: true}
-  ds: {enabled: true}
+  ds: {enabled: true, walls: plane}   # DS keeps particles off the bed line: no DS bed friction
   # XSPH on the stored velocity (target: velocity): with target: advection a projection mode at
   # the shore grows by 1.9 % per step from round-off (still water, dx = 4 cm, measured); walls:
   # none, because mirror damps waves (issue 22).
