@@ -265,9 +265,10 @@ def report(names):
         profile_panels(plt, br, (15, 20, 25, 30), np.linspace(-12.0, 20.0, 641), (-0.1, 0.7),
                        "runup_profiles_breaking.png")
     fig, ax = plt.subplots(figsize=(8, 4))
-    for r in runs:
+    for k, r in enumerate(runs):            # tab10 colours, a new line style every 10 runs
         g = r.gauges
-        ax.plot(g["time"] / r.T, (g["shoreline_z"] - r.d) / r.d, lw=1, label=r.name)
+        ax.plot(g["time"] / r.T, (g["shoreline_z"] - r.d) / r.d, lw=1, label=r.name,
+                ls=("-", "--", ":")[k // 10 % 3])
     for case, (lo, hi, goal) in LAB_BANDS.items():
         if any(VARIANTS[r.name][0] == case for r in runs):
             ax.axhspan(goal * 0.9, goal * 1.1, color="0.85", zorder=0)
@@ -278,8 +279,9 @@ def report(names):
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "runup_shoreline.png"), dpi=110)
     fig, ax = plt.subplots(figsize=(8, 4))             # the shoreline x(t), lab coordinates
-    for r in runs:
-        ax.plot(r.gauges["time"] / r.T, r.x_lab(r.gauges["shoreline_x"]), lw=1, label=r.name)
+    for k, r in enumerate(runs):
+        ax.plot(r.gauges["time"] / r.T, r.x_lab(r.gauges["shoreline_x"]), lw=1, label=r.name,
+                ls=("-", "--", ":")[k // 10 % 3])
     ax.set_xlabel("t / T")
     ax.set_ylabel("shoreline x / d (offshore positive)")
     ax.invert_yaxis()
