@@ -18,7 +18,7 @@ import numpy as np
 from sph2mpi.io import diagnostics
 from sph2mpi.io.fields import RESTART_FIELDS
 from sph2mpi.case import Case, CaseError, parse_case
-from sph2mpi.case.schema import SHORELINE_COLUMNS
+from sph2mpi.io.diagnostics import SHORELINE_COLUMNS
 from sph2mpi.isph.step import ISPH, UnstableRun
 from sph2mpi.core.kernels import get_kernel
 from sph2mpi.parallel.slabs import SlabDecomposition

@@ -225,7 +225,8 @@ def test_half_cell_pressure_is_the_hydrostatic_pressure_of_every_column_top(tran
 
 def test_wave_rows_still_keeps_the_row_count_and_the_wave_volume(tmp_path):
     """wave.rows: still lays the still water's row count under the wave (stretched to its surface),
-    fill adds rows under the crest; both hold the wave's water (sum of V_hat / alpha)."""
+    fill adds rows under the crest; both hold the wave's water (sum of V_hat / alpha over the
+    columns x < 15 m, offshore of the still shore at 20.4 m)."""
     data = parse_case(CASES / "sigma_inundation.yaml").to_dict()
     data["time"]["end"] = 0.0
     vols, counts = {}, {}
@@ -237,11 +238,13 @@ def test_wave_rows_still_keeps_the_row_count_and_the_wave_volume(tmp_path):
         f = P.kind == 0
         cols = np.rint(P.x[f, 0] / sim.dx - 0.5).astype(int)
         counts[rows] = np.bincount(cols)[80:320]               # x = 2 ... 8 m, the wave's columns
-        vols[rows] = fluid_volume(P, sim.transform)
+        wet = np.flatnonzero((P.kind != 0) | (P.x[:, 0] < 15.0))
+        vols[rows] = fluid_volume(P.subset(wet), sim.transform)
     assert set(counts["still"]) == {10} and set(counts["fill"]) == {10, 11}
     bed = sim.transform.bottom
-    x = np.linspace(0.0, 29.0, 290001)
-    depth = 0.5 + SolitaryWave(0.05, 0.5, 5.5, bed).eta(x) - bed.h(x)
+    level = data["fluid"][0]["level"]
+    x = np.linspace(0.0, 15.0, 150001)
+    depth = level + SolitaryWave(0.05, level, 5.5, bed).eta(x) - bed.h(x)
     exact = float(np.trapz(depth, x))
     for rows in ("fill", "still"):
         assert abs(vols[rows] - vols["still"]) < 1e-9 * vols["still"]

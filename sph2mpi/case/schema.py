@@ -23,13 +23,13 @@ from sph2mpi.case.errors import refuse
 from sph2mpi.core.bottoms import BOTTOMS, Bottom, make_bottom
 from sph2mpi.core.kernels import KERNELS
 from sph2mpi.core.transforms import TRANSFORMS, Transform, make_transform
-from sph2mpi.io.diagnostics import GAUGE_ESTIMATORS
+from sph2mpi.io.diagnostics import GAUGE_ESTIMATORS, SHORELINE_COLUMNS
 from sph2mpi.io.fields import OUTPUT_FIELDS
 from sph2mpi.isph.advection import PARTICLE_MASSES
 from sph2mpi.isph.boundaries import WALL_SOURCES
 from sph2mpi.isph.free_surface import SURFACE_PRESSURES
-from sph2mpi.isph.schemes import MOMENTS, SCHEMES
 from sph2mpi.isph.bed_friction import BED_FRICTION
+from sph2mpi.isph.schemes import MOMENTS, SCHEMES
 from sph2mpi.isph.stabilisation import DS_WALLS, XSPH_TARGETS, XSPH_WALLS
 from sph2mpi.scene.layout import ROW_LAYOUTS
 from sph2mpi.scene.waves import WAVES
@@ -334,10 +334,6 @@ class Probe:
     name: Name = key(..., "unique over gauges and probes", title="probe name")
     x: Real = key(..., "real x [m], inside the domain (a wall sensor: on the wall)")
     z: Real = key(..., "real z [m], between the bed and domain.z_top")
-
-
-#: the columns the shoreline gauge adds to the gauge CSV (output.shoreline)
-SHORELINE_COLUMNS = ("shoreline_x", "shoreline_z")
 
 
 @section

@@ -119,6 +119,11 @@ def _fill_levels(P, transform, gauges_x, dx, kernel, h, threshold=0.5, integral=
     return out
 
 
+#: the columns the shoreline gauge adds to the gauge CSV (output.shoreline): x [m] and the water
+#: surface z [m] of :func:`shoreline`
+SHORELINE_COLUMNS = ("shoreline_x", "shoreline_z")
+
+
 def shoreline(P, transform, dx, radius, landward, min_neighbors=2):
     """The shoreline (run-up point): ``(x_s, z_s)``, nan where nothing is wet.
 

@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 
+from sph2mpi.io.diagnostics import SHORELINE_COLUMNS
 from sph2mpi.io.frames import frame_files, locate, read_frames, read_gauges
 
 __all__ = ["plot_pressure", "plot_gauges", "main"]
@@ -89,7 +90,8 @@ def plot_pressure(run, png_path, frame=-1, title=None):
 
 
 def plot_gauges(run, png_path):
-    """Water level against time at every gauge of a run.
+    """Water level against time at every gauge of a run (with the shoreline gauge's height), and
+    the shoreline's x in a second panel when the run has the shoreline gauge.
 
     Parameters
     ----------
@@ -110,11 +112,20 @@ def plot_gauges(run, png_path):
         why = "no gauges" if not g else "no gauge samples"
         print(f"sph2mpi.io.plot: {os.fspath(run)} has {why}; no gauge plot written", file=sys.stderr)
         return None
-    fig = _figure((8.0, 4.0))
-    ax = fig.add_subplot()
+    shore_x = g.pop(SHORELINE_COLUMNS[0], None)
+    fig = _figure((8.0, 4.0 if shore_x is None else 6.0))
+    ax = fig.add_subplot(1 if shore_x is None else 2, 1, 1)
+    if shore_x is not None:
+        bx = fig.add_subplot(2, 1, 2, sharex=ax)
+        bx.plot(t, shore_x, color="k")
+        bx.set_xlabel("t [s]")
+        bx.set_ylabel("shoreline x [m]")
+        bx.grid(alpha=0.3)
     for name, level in g.items():
         ax.plot(t, level, label=name)
-    lo, hi = min(np.nanmin(v) for v in g.values()), max(np.nanmax(v) for v in g.values())
+    seen = [v[np.isfinite(v)] for v in g.values() if np.isfinite(v).any()]   # a dry gauge is NaN
+    lo = min((v.min() for v in seen), default=np.nan)
+    hi = max((v.max() for v in seen), default=np.nan)
     if np.isfinite(lo) and hi - lo < 1e-3:        # still water: show a 1 mm band, not 1e-13 noise
         ax.set_ylim((lo + hi) / 2 - 5e-4, (lo + hi) / 2 + 5e-4)
     ax.set_xlabel("t [s]")
