@@ -12,18 +12,18 @@ hydrostatic (films, goal 5 %), wall time. Writes bench/results/shoreline.csv and
 (largest speed against time).
 """
 
-import argparse
 import csv
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 OUT = os.path.join(HERE, "results")
+sys.path.insert(0, HERE)
+import variants  # noqa: E402  (bench/variants.py: one process per variant)
 
 SIGMA = {"transform.kind": "sigma", "transform.eta0": 0.1, "transform.H_hat": 0.1,
          "transform.D_min": 0.025}
@@ -109,28 +109,14 @@ def one(name, runs_dir):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", nargs="*", choices=list(VARIANTS), help="run only these variants")
-    ap.add_argument("--one", nargs=2, metavar=("VARIANT", "RUNS_DIR"), help=argparse.SUPPRESS)
-    ap.add_argument("--runs", default=os.path.join(ROOT, "runs", "bench_shoreline"))
-    args = ap.parse_args()
+    args = variants.arguments(__doc__, VARIANTS, os.path.join(ROOT, "runs", "bench_shoreline"))
     if args.one:
         return one(*args.one)
     os.makedirs(OUT, exist_ok=True)
-    rows = []
-    for name in args.only or VARIANTS:
-        p = subprocess.run([sys.executable, __file__, "--one", name, args.runs],
-                           capture_output=True, text=True)
-        lines = [l for l in p.stdout.splitlines() if l.startswith("{")]
-        if p.returncode or not lines:
-            print(f"{name}: process exit {p.returncode}: {p.stderr.strip()[-300:]}", file=sys.stderr)
-            continue
-        r = json.loads(lines[-1])
-        rows.append(r)
-        print(f"{name:26s} n={r['particles']:6d} max|v|/sqrt(gd)={r['max_speed_over_sqrt_gd']:.2e} "
-              f"e_L2={r['e_L2']:.2e} drift={r['shoreline_drift_dx']:.2f} dx "
-              f"bed={r['bed_row_max_dev']:.2e} wall={r['wall_s']:.0f}s {r['failure'][:80]}",
-              flush=True)
+    rows = variants.run_each(__file__, args.only or VARIANTS, args.runs, lambda r: (
+        f"{r['variant']:26s} n={r['particles']:6d} max|v|/sqrt(gd)={r['max_speed_over_sqrt_gd']:.2e} "
+        f"e_L2={r['e_L2']:.2e} drift={r['shoreline_drift_dx']:.2f} dx "
+        f"bed={r['bed_row_max_dev']:.2e} wall={r['wall_s']:.0f}s {r['failure'][:80]}"))
     keys = [k for k in rows[0] if k != "series"] if rows else []
     with open(os.path.join(OUT, "shoreline.csv"), "w", newline="") as fh:
         w = csv.DictWriter(fh, keys, extrasaction="ignore")

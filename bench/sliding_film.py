@@ -14,16 +14,16 @@ mean u every 0.1 s, the highest fluid particle (a splash kicked off the bed show
 failure if the run stopped. Writes bench/results/sliding_film.csv and sliding_film.png.
 """
 
-import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 OUT = os.path.join(HERE, "results")
+sys.path.insert(0, HERE)
+import variants  # noqa: E402  (bench/variants.py: one process per variant)
 END = 1.0
 
 #: name -> (rows, overrides)
@@ -86,26 +86,13 @@ def ode_reference():
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", nargs="*", choices=list(VARIANTS), help="run only these variants")
-    ap.add_argument("--one", nargs=2, metavar=("VARIANT", "RUNS_DIR"), help=argparse.SUPPRESS)
-    ap.add_argument("--runs", default=os.path.join(ROOT, "runs", "bench_sliding_film"))
-    args = ap.parse_args()
+    args = variants.arguments(__doc__, VARIANTS, os.path.join(ROOT, "runs", "bench_sliding_film"))
     if args.one:
         return one(*args.one)
     os.makedirs(OUT, exist_ok=True)
-    rows = []
-    for name in args.only or VARIANTS:
-        p = subprocess.run([sys.executable, __file__, "--one", name, args.runs],
-                           capture_output=True, text=True)
-        lines = [l for l in p.stdout.splitlines() if l.startswith("{")]
-        if p.returncode or not lines:
-            print(f"{name}: process exit {p.returncode}: {p.stderr.strip()[-300:]}", file=sys.stderr)
-            continue
-        r = json.loads(lines[-1])
-        rows.append(r)
-        print(f"{name:16s} t={r['t_end']:.2f} s  mean u {r['u_mean_end']:.4f} m/s  highest particle "
-              f"{r['z_top_max']:.3f} m (film {r['film_top']:.2f} m) {r['failure'][:90]}", flush=True)
+    rows = variants.run_each(__file__, args.only or VARIANTS, args.runs, lambda r: (
+        f"{r['variant']:16s} t={r['t_end']:.2f} s  mean u {r['u_mean_end']:.4f} m/s  highest particle "
+        f"{r['z_top_max']:.3f} m (film {r['film_top']:.2f} m) {r['failure'][:90]}"))
     ode = ode_reference()
     rows.append({"variant": "ode_smooth_1", "rows": 1, "t_end": END, "steps": 0,
                  "u_mean_end": ode[-1][1], "z_top_max": "", "film_top": 0.01, "failure": "",

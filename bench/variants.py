@@ -1,0 +1,35 @@
+"""The benchmarks' variant driver: each variant runs in a process of its own (a fresh PETSc and
+numba state, and a crash costs one row), which prints one JSON line; used by bench/shoreline.py and
+bench/sliding_film.py."""
+
+import argparse
+import json
+import subprocess
+import sys
+
+
+def arguments(doc, variants, runs_default):
+    """The command line shared by the variant benchmarks: ``--only NAME ...``, ``--runs DIR`` and
+    the hidden ``--one VARIANT RUNS_DIR`` the driver calls each process with."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--only", nargs="*", choices=list(variants), help="run only these variants")
+    ap.add_argument("--one", nargs=2, metavar=("VARIANT", "RUNS_DIR"), help=argparse.SUPPRESS)
+    ap.add_argument("--runs", default=runs_default)
+    return ap.parse_args()
+
+
+def run_each(script, names, runs_dir, summary):
+    """Run ``script --one NAME runs_dir`` for every name; the parsed JSON rows of those that
+    finished, each printed as ``summary(row)``; a failed process is reported on stderr and skipped."""
+    rows = []
+    for name in names:
+        p = subprocess.run([sys.executable, script, "--one", name, runs_dir],
+                           capture_output=True, text=True)
+        lines = [l for l in p.stdout.splitlines() if l.startswith("{")]
+        if p.returncode or not lines:
+            print(f"{name}: process exit {p.returncode}: {p.stderr.strip()[-300:]}", file=sys.stderr)
+            continue
+        rows.append(json.loads(lines[-1]))
+        print(summary(rows[-1]), flush=True)
+    return rows
+
