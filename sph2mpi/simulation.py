@@ -26,7 +26,7 @@ from sph2mpi.parallel.pressure_solver import PPEError, PressureSolver
 from sph2mpi.parallel.profiling import phase
 from sph2mpi.core.particles import FLUID, Particles
 from sph2mpi.scene.layout import Region, build_scene, column_weights
-from sph2mpi.scene.waves import SolitaryWave
+from sph2mpi.scene.waves import SolitaryWave, StandingWave
 
 
 
@@ -122,7 +122,7 @@ class Simulation:
             if self.imbalance > par.max_imbalance:
                 P = dec.balance(P)
                 self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
-        dt = s.time_step(P, reduce_min=dec.min)
+        dt = dt_nominal = s.time_step(P, reduce_min=dec.min)
         lands = False
         if until is not None:
             rest = until - self.t
@@ -135,7 +135,7 @@ class Simulation:
         G, halo = dec.halo(P)
         self.particles = G                      # if the step fails, its state is written as is
         self._failing = (self.t + dt, self.step_no + 1)
-        info = s.step(G, dt, self.t, self.step_no, halo)
+        info = s.step(G, dt, self.t, self.step_no, halo, dt_nominal=dt_nominal)
         self.particles = G.subset(np.arange(G.n_owned)) if G.n_owned < G.n else G
         self.t = until if lands else self.t + dt
         self.step_no += 1
@@ -394,7 +394,7 @@ class Simulation:
         its = []
         t_wall = _time.perf_counter()
         last_print, printed_step = -math.inf, None
-        steps0 = self.step_no
+        steps0, t0 = self.step_no, self.t
         try:
             while True:
                 fresh = not resumed
@@ -424,7 +424,7 @@ class Simulation:
                 now = _time.perf_counter()
                 if not quiet and root and now - last_print >= case.output.progress_interval:
                     last_print, printed_step = now, self.step_no
-                    print(self._progress(end, now - t_wall, self.step_no - steps0), file=stream,
+                    print(self._progress(end, now - t_wall, self.step_no - steps0, t0), file=stream,
                           flush=True)
             if write and self.step_no > steps0 and self.t > next_frame - out_dt + 1e-12:
                 self._sort_owned()
@@ -449,17 +449,21 @@ class Simulation:
         wall = _time.perf_counter() - t_wall
         nsteps = self.step_no - steps0
         if not quiet and root and printed_step != self.step_no:   # the final state, once
-            print(self._progress(end, wall, nsteps), file=stream, flush=True)
+            print(self._progress(end, wall, nsteps, t0), file=stream, flush=True)
         return RunSummary(self.t, nsteps, frames, wall,
                           self.n_global * nsteps / wall if wall > 0 else 0.0,
                           float(np.mean(its)) if its else 0.0,
                           self.dec.max(diagnostics.max_speed(self.particles)),
                           str(case.output_dir / (case.name + ".xdmf")) if write else "")
 
-    def _progress(self, end, wall, nsteps):
+    def _progress(self, end, wall, nsteps, t0=0.0):
+        """The progress line after ``nsteps`` steps and ``wall`` seconds of this run from
+        ``t0`` (the restart time after ``--restart``): the ETA is the wall time per simulated
+        second since ``t0`` times the simulated time left."""
         info = self.last_info
         rate = self.n_global * nsteps / wall if wall > 0 else 0.0
-        remaining = (end - self.t) / max(self.t, 1e-300) * wall if self.t > 0 else float("nan")
+        done = self.t - t0
+        remaining = (end - self.t) / done * wall if done > 0 else float("nan")
         eta = "--:--:--" if not math.isfinite(remaining) else _hms(max(remaining, 0.0))
         if info is None:
             return f"t = {self.t:.4f}/{end:g} s  step {self.step_no}"
@@ -474,6 +478,10 @@ def _wave(region, bed, gravity):
     w = region.wave
     if w.kind == "none":
         return None
+    if w.kind == "standing":
+        return StandingWave(H=w.height, wavelength=w.wavelength, x0=w.x0,
+                            d=region.level - float(bed.h(np.array([w.x0]))[0]),
+                            direction=w.direction, gravity=gravity)
     return SolitaryWave(H=w.height, d=region.level - float(bed.h(np.array([w.x0]))[0]), x0=w.x0,
                         bottom=bed, direction=w.direction, gravity=gravity)
 

@@ -3,7 +3,13 @@
 Row kinds (owned rows; columns are owned + ghost particles, local numbering):
 
 * interior fluid: ``lap p_i = rho/dt div v*_i + gamma rho (1 - n_i/n0) / dt^2`` (eq. 9; gamma = 0
-  next to the surface, where the number density is deficient by construction);
+  next to the surface, where the number density is deficient by construction). In a step
+  shortened to land on a time (``dt < dt_n``, the step the flow sets, METHOD.md §5.1) the errors
+  left by the previous steps are corrected over ``dt_n``, so that the pressure is a property of
+  the flow and not of the step length:
+  ``lap p_i = rho div a_i + rho/dt_n div v^N_i + gamma rho (1 - n_i/n0) / dt_n^2`` with
+  ``v* = v^N + dt a`` (``div`` holds that sum, :func:`shortened_divergence`); for ``dt = dt_n``
+  both forms are the same, bit for bit;
 * free surface: Dirichlet ``p_i = p_s`` (``p_s`` from :func:`~sph2mpi.isph.free_surface.surface_pressure`,
   0 for splash particles and for ``pressure: zero``);
 * wall dummies with fluid in reach: ``p_w - sum_f w_wf p_f = rho g (sum_f w_wf z_f - z_w)``
@@ -30,10 +36,22 @@ class PPESystem:
     rhs: np.ndarray
 
 
+def shortened_divergence(div_star, div_n, dt, dt_nominal):
+    """``div v* + (dt/dt_n - 1) div v^N = div v^N dt/dt_n + dt div a``: the PPE source's divergence
+    when the step is shortened from ``dt_n`` to ``dt`` (module docstring); ``div_star`` itself when
+    ``dt == dt_n``."""
+    if dt == dt_nominal:
+        return div_star
+    return div_star + (dt / dt_nominal - 1.0) * div_n
+
+
 def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, physics, fs_pressure,
-             gamma, dx, dt):
+             gamma, dx, dt, dt_nominal=None):
     """The PPE rows of the owned particles (``surface``: :class:`~sph2mpi.isph.free_surface.Surface`
-    of the owned rows; ``surface_all``: its surface flags refreshed on the ghosts)."""
+    of the owned rows; ``surface_all``: its surface flags refreshed on the ghosts; ``div``: the
+    source divergence, :func:`shortened_divergence` when ``dt`` is shorter than the step the flow
+    sets, ``dt_nominal``, None: ``dt``)."""
+    dt_n = dt if dt_nominal is None else dt_nominal
     nl = st.nl
     n = nl.n_owned
     fo = dummies.fluid[:n]
@@ -48,7 +66,7 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
     near_surface = (st.csr(np.ones(nl.nnz)) @ surface_all.astype(float)) > 0
     gam = np.where(near_surface, 0.0, gamma)
     rhs[interior] = (rho / dt * div + gam * rho * (1.0 - surface.number_density / n0)
-                     / dt ** 2)[interior]
+                     / dt_n ** 2)[interior]
     z = P.x[:, 1]
     rhs[wall_rows] = (rho * g * (dummies.weights @ z - z[:n]))[wall_rows]
     if fs_pressure in ("half_cell", "half_particle"):

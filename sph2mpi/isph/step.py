@@ -86,10 +86,13 @@ class ISPH:
         dt = time_step(P, self.transform, self.dx, self.h, self.case.physics, self.case.time)
         return dt if reduce_min is None or self.case.time.fixed_dt else reduce_min(dt)
 
-    def step(self, P, dt, t=0.0, step_no=0, halo=None):
+    def step(self, P, dt, t=0.0, step_no=0, halo=None, dt_nominal=None):
         """Advance the owned rows of ``P`` (owned, then ghost rows) from ``t`` by ``dt`` in place;
         ``halo`` refreshes ghost rows from their owners (None: one rank, no ghosts). The step is
-        numbered by the state it makes (``step_no + 1`` at ``t + dt``) in every message."""
+        numbered by the state it makes (``step_no + 1`` at ``t + dt``) in every message.
+        ``dt_nominal``: the step the flow sets (:meth:`time_step`) when ``dt`` was shortened to land
+        on a time; the PPE then corrects the earlier steps' errors over it
+        (:mod:`sph2mpi.isph.pressure`), so the pressure does not depend on the shortening."""
         c, T, n = self.case, self.transform, P.n_owned
         halo = Halo.serial(n) if halo is None else halo
         fluid = P.kind == FLUID
@@ -118,9 +121,15 @@ class ISPH:
             vstar = halo.refresh(walls.source(vstar, v_copy, c.domain.wall_source, T, P.x, st.pos,
                                               c.domain.x_min, c.domain.x_max))
         with phase("pressure"):
-            system = pressure.assemble(st, ops.lap, walls, fs, flags[:, 0], ops.divergence(vstar),
-                                       self.n0, P, T, c.physics, c.free_surface.pressure,
-                                       c.stabilisation.gamma, self.dx, dt)
+            dt_n = dt if dt_nominal is None else dt_nominal
+            div = ops.divergence(vstar)
+            if dt != dt_n:                      # the divergence v^N left, corrected over dt_n
+                v_n = halo.refresh(walls.source(P.v, v_copy, c.domain.wall_source, T, P.x,
+                                                st.pos, c.domain.x_min, c.domain.x_max))
+                div = pressure.shortened_divergence(div, ops.divergence(v_n), dt, dt_n)
+            system = pressure.assemble(st, ops.lap, walls, fs, flags[:, 0], div, self.n0, P, T,
+                                       c.physics, c.free_surface.pressure, c.stabilisation.gamma,
+                                       self.dx, dt, dt_n)
             P.p[:n] = self.solver.solve_local(system, P.p[:n], halo, *made)
             halo.refresh(P.p)
         with phase("correction"):
