@@ -502,6 +502,17 @@ def test_progress_lines_each_step_once(tmp_path, interval, steps_printed):
     assert steps == steps_printed
 
 
+def test_progress_eta_counts_the_simulated_time_since_the_restart(tmp_path):
+    """After ``--restart`` at t = 1.95 s of 2 s, 10 s of wall time for 0.01 s simulated leave
+    0.04 s, 40 s (the ETA divided by the absolute time showed 0:00:00, issue 22)."""
+    from sph2mpi.simulation import load_case
+    sim = load_case({"output": {"directory": str(tmp_path)}})
+    sim.run(max_steps=1, write=False, quiet=True)
+    sim.t = 1.96
+    assert "ETA 0:00:40" in sim._progress(2.0, 10.0, 5, t0=1.95)
+    assert "ETA --:--:--" in sim._progress(2.0, 10.0, 0, t0=1.96)
+
+
 def test_blas_threads_set_only_before_numpy():
     """``python -m sph2mpi`` asks for one BLAS thread per process (sph2mpi.runtime), unless the
     user set the variable; it can only do so before numpy is imported."""

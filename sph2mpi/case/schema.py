@@ -196,10 +196,13 @@ class TransformSpec(_Kind):
 
 @section
 class Wave:
-    kind: one_of(WAVES) = key("none", "initial wave (sph2mpi.scene.waves); solitary needs height and x0",
-                              title="wave")
+    kind: one_of(WAVES) = key("none", "initial wave (sph2mpi.scene.waves); solitary needs height and x0, "
+                              "standing (at rest, eta = height cos(2 pi (x - x0) / wavelength)) also "
+                              "wavelength", title="wave")
     height: Real | None = key(None, "crest height [m] above the level", gt=0)
     x0: Real | None = key(None, "real x [m] of the crest at t = 0, inside the region")
+    wavelength: Real | None = key(None, "wavelength [m] of a standing wave (twice the tank length "
+                                  "for the first sloshing mode)", gt=0)
     direction: Int = key(1, "1: the wave moves towards +x; -1: towards -x", ge=-1, le=1)
     rows: one_of(ROW_LAYOUTS) = key("displaced", title="wave row layout", description=(
         "the columns under the wave (sph2mpi.scene.layout): the still particles displaced, rows of dx "
@@ -207,9 +210,13 @@ class Wave:
 
     @model_validator(mode="after")
     def _check(self):
-        for name in ("height", "x0") if self.kind != "none" else ():
+        needed = {"none": (), "solitary": ("height", "x0"),
+                  "standing": ("height", "x0", "wavelength")}[self.kind]
+        for name in needed:
             if getattr(self, name) is None:
                 refuse(name, f"required by wave kind {self.kind!r}")
+        if self.kind != "standing" and self.wavelength is not None:
+            refuse("wavelength", "only a standing wave has one", got=self.wavelength)
         if self.kind != "none" and self.direction == 0:
             refuse("direction", "must be 1 (towards +x) or -1", got=0)
         return self

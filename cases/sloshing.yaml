@@ -1,0 +1,50 @@
+# Linear sloshing (issue 22): the first mode of a 50 cm tank 25 cm deep, released at rest with the
+# surface eta = 5 mm cos(pi x / 0.5 m) (a standing wave of wavelength 1 m, its crest at the left
+# wall). Linear theory: period T = 2 pi / sqrt(g k tanh(k d)), k = pi / L: 0.8357 s (kd = 1.571);
+# nu = 1e-6 m^2/s damps it by about 0.1 % per period (boundary layers), so what the run loses is
+# numerical. bench/waves.py measures the period and the amplitude lost per period from the fluid's
+# centre of mass (mode 1 only: x_cm - L/2 = -2 L eta_1 / (pi^2 d)) and the wall gauges.
+# Keys not set here take the default case's values (python -m sph2mpi --print-default-case).
+name: sloshing
+
+domain:
+  x_min: 0.0
+  x_max: 0.5
+  z_top: 0.35              # side-wall dummies reach 10 cm above the still surface
+
+resolution:
+  dx: 0.01                 # 50 x 25 fluid particles
+
+transform:
+  kind: identity
+
+fluid:
+  - x: [0.0, 0.5]
+    level: 0.25            # still-water level [m]
+    wave: {kind: standing, height: 0.005, wavelength: 1.0, x0: 0.0}   # amplitude, 2 L, crest at x = 0
+
+scheme: proposed
+
+stabilisation:             # the hydrostatic tank's (cases/hydrostatic_tank.yaml)
+  gamma: 0.01
+  ops: {enabled: true}
+  ds: {enabled: true}
+  xsph: {enabled: true, walls: mirror}
+
+time:
+  end: 3.3428              # 4 linear periods
+  fixed_dt: true
+  dt_max: 5.0e-4
+
+output:
+  interval: 0.05
+  gauge_interval: 0.005
+  gauge_estimator: volume  # the water volume over the gauge line as a depth (a resistive probe)
+  gauges:
+    - {name: left, x: 0.01}
+    - {name: centre, x: 0.25}
+    - {name: right, x: 0.49}
+
+quick:                     # python -m sph2mpi cases/sloshing.yaml --quick
+  resolution: {dx: 0.025}
+  time: {end: 0.2}
