@@ -6,6 +6,7 @@ import argparse
 import json
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 
 def arguments(doc, variants, runs_default):
@@ -15,21 +16,26 @@ def arguments(doc, variants, runs_default):
     ap.add_argument("--only", nargs="*", choices=list(variants), help="run only these variants")
     ap.add_argument("--one", nargs=2, metavar=("VARIANT", "RUNS_DIR"), help=argparse.SUPPRESS)
     ap.add_argument("--runs", default=runs_default)
+    ap.add_argument("--jobs", type=int, default=1, help="variants run at once (one core each)")
     return ap.parse_args()
 
 
-def run_each(script, names, runs_dir, summary):
-    """Run ``script --one NAME runs_dir`` for every name; the parsed JSON rows of those that
-    finished, each printed as ``summary(row)``; a failed process is reported on stderr and skipped."""
-    rows = []
-    for name in names:
+def run_each(script, names, runs_dir, summary, jobs=1):
+    """Run ``script --one NAME runs_dir`` for every name, ``jobs`` processes at a time; the parsed
+    JSON rows of those that finished (in the order of ``names``), each printed as ``summary(row)``
+    when it ends; a failed process is reported on stderr and skipped."""
+    def run(name):
         p = subprocess.run([sys.executable, script, "--one", name, runs_dir],
                            capture_output=True, text=True)
         lines = [l for l in p.stdout.splitlines() if l.startswith("{")]
         if p.returncode or not lines:
             print(f"{name}: process exit {p.returncode}: {p.stderr.strip()[-300:]}", file=sys.stderr)
-            continue
-        rows.append(json.loads(lines[-1]))
-        print(summary(rows[-1]), flush=True)
-    return rows
+            return None
+        row = json.loads(lines[-1])
+        print(summary(row), flush=True)
+        return row
+
+    with ThreadPoolExecutor(max_workers=max(jobs, 1)) as pool:
+        rows = list(pool.map(run, list(names)))
+    return [r for r in rows if r is not None]
 

@@ -11,7 +11,7 @@ from sph2mpi.isph.stabilisation import ds_velocity
 from sph2mpi.core.particles import FLUID, WALL
 from sph2mpi.simulation import load_case
 
-from lattice import jittered_lattice, stencil
+from lattice import interior, jittered_lattice, stencil
 
 
 def tank(tmp_path, **over):
@@ -298,3 +298,36 @@ def test_a_flow_into_the_side_walls_is_stopped_only_by_impermeable_walls(tmp_pat
         assert v[left, 1].mean() > 0.4 * abs(u0) and v[right, 1].mean() < -0.4 * abs(u0)
         assert abs(v[left, 1].mean() + v[right, 1].mean()) < 1e-6     # the tank is symmetric
         assert energy < 0.7 and np.abs(v).max() < 2.0 * abs(u0)
+
+
+def test_xsph_linear_correction_leaves_linear_fields_and_smooths_noise():
+    """XSPH ``correction: linear`` (sph2mpi.isph.stabilisation): on a jittered block whose kernel
+    is cut at all four sides, a linear velocity field is unchanged to round-off, where the classic
+    average changes the edge particles by a fraction of the gradient times h; a particle-scale
+    zigzag is smoothed by both, by the same amount in the interior."""
+    from sph2mpi.isph.stabilisation import xsph
+    dx = 0.01
+    pos, vol = jittered_lattice(12, 12, dx, jitter=0.2, seed=3)
+    st = stencil(pos, vol, dx)
+    g1 = op.gradient1(st)
+    interp = op.interpolation(st, include_self=False)
+    fluid = np.ones(len(pos), dtype=bool)
+    A = np.array([[0.3, -1.2], [0.7, 0.4]])                  # v = A x + b  [1/s]
+    v = pos @ A.T + np.array([0.05, -0.02])
+    grad = [np.column_stack((g1.x @ v[:, k], g1.z @ v[:, k])) for k in (0, 1)]
+    ok = ~g1.fallback                                        # corner rows may fall back to L = I
+    assert ok.sum() >= len(pos) - 4
+    np.testing.assert_allclose(grad[0][ok], np.broadcast_to(A[0], grad[0][ok].shape), atol=1e-10)
+    classic = xsph(interp, v, fluid, 0.05)
+    linear = xsph(interp, v, fluid, 0.05, linear=(pos, *grad))
+    assert np.abs(linear - v)[ok].max() <= 1e-13
+    assert np.abs(classic - v)[ok].max() > 1e-4              # 0.05 * |A| * O(h) at the edges
+    zig = np.column_stack((np.where((np.rint(pos[:, 0] / dx - 0.5) % 2) == 0, 1e-3, -1e-3),
+                           np.zeros(len(pos))))
+    gz = [np.column_stack((g1.x @ zig[:, k], g1.z @ zig[:, k])) for k in (0, 1)]
+    inner = interior(pos, 0.0, 0.12, 0.035)
+    assert inner.sum() >= 4
+    c_noise = np.abs(xsph(interp, zig, fluid, 0.05) - zig)[inner, 0]
+    l_noise = np.abs(xsph(interp, zig, fluid, 0.05, linear=(pos, *gz)) - zig)[inner, 0]
+    assert c_noise.min() > 1e-5
+    np.testing.assert_allclose(l_noise, c_noise, rtol=0.35)

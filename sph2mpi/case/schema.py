@@ -30,7 +30,7 @@ from sph2mpi.isph.boundaries import WALL_SOURCES
 from sph2mpi.isph.free_surface import SURFACE_PRESSURES
 from sph2mpi.isph.bed_friction import BED_FRICTION
 from sph2mpi.isph.schemes import MOMENTS, SCHEMES
-from sph2mpi.isph.stabilisation import DS_WALLS, XSPH_TARGETS, XSPH_WALLS
+from sph2mpi.isph.stabilisation import DS_WALLS, XSPH_CORRECTIONS, XSPH_TARGETS, XSPH_WALLS
 from sph2mpi.scene.layout import ROW_LAYOUTS
 from sph2mpi.scene.waves import WAVES
 
@@ -309,6 +309,10 @@ class XSPH:
                                        "advection velocity", title="XSPH target")
     walls: one_of(XSPH_WALLS) = key("none", "what the wall dummies add: nothing, or the mirrored (no-slip) "
                                     "velocity", title="XSPH walls")
+    correction: one_of(XSPH_CORRECTIONS) = key("none", (
+        "none: the classic average; linear: minus its first-moment term, so a linear velocity field "
+        "is left as it is where the kernel is cut by the surface (sph2mpi.isph.stabilisation)"),
+        title="XSPH correction")
 
 
 @section

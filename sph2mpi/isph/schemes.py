@@ -82,6 +82,10 @@ class StepOperators:
         """Real velocity divergence ``du/dx + dw/dz`` (first order, METHOD.md §5 step 7)."""
         return self.dx @ v[:, 0] + self.dz @ v[:, 1]
 
+    def real_gradient(self, f):
+        """``(n_owned, 2)`` first-order real gradient ``(df/dx, df/dz)`` of a field (eq. 10, 18)."""
+        return np.column_stack((self.dx @ f, self.dz @ f))
+
     def pressure_gradient(self, p):
         """``(n_owned, 2)`` real pressure gradient with the scheme's operator (§5 step 9)."""
         return np.column_stack((self.gx @ p, self.gz @ p))

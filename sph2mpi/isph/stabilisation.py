@@ -33,7 +33,16 @@ The analysis correction is mapped back to real velocities by ``v = J^-T v_hat`` 
 XSPH (Monaghan 1989; METHOD.md §7.3): ``v_i <- v_i + eps sum_j V_j w_ij (v_j - v_i)`` over fluid
 neighbours (``walls: none``) or over fluid and dummies carrying the mirrored no-slip velocity
 (``walls: mirror``); ``target: velocity`` stores the smoothed velocity, ``advection`` only moves
-the particles with it.
+the particles with it. The average is first-order wrong wherever the kernel is cut (a free
+surface, a wall without mirrored dummies): ``sum_j V_j w_ij (v_j - v_i) = m1_i . grad v_i + O(h^2)``
+with the first moment ``m1_i = sum_j V_j w_ij (x_j - x_i)`` of the particles present, so every
+step pulls a surface particle's velocity towards that of the particles below it, a drag on any
+wave. ``correction: linear`` (our choice) subtracts that term::
+
+    v_i <- v_i + eps sum_j V_j w_ij (v_j - v_i - (x_j - x_i) . grad v_i)
+
+with ``grad v`` the step's first-order real gradient (dummies carrying the Shepard copy), so a
+linear field is not changed and XSPH acts on the curvature and on particle-scale noise only.
 """
 
 import numpy as np
@@ -43,6 +52,8 @@ from numba import njit
 XSPH_TARGETS = ("velocity", "advection")
 #: what the dummies contribute to XSPH: nothing, or the mirrored (no-slip) fluid velocity
 XSPH_WALLS = ("none", "mirror")
+#: XSPH's average as it is, or without its first-moment term (exact for linear fields)
+XSPH_CORRECTIONS = ("none", "linear")
 #: what DS keeps a fluid particle from: each dummy (the pair direction), or the wall line
 DS_WALLS = ("pair", "plane")
 
@@ -76,21 +87,30 @@ def ds_wall_planes(pos_hat, fluid, c, x_min, x_max, dt):
     return np.column_stack((left - right, bed))
 
 
-def xsph(interp, v, fluid, eps, mirrored=None):
+def xsph(interp, v, fluid, eps, mirrored=None, linear=None):
     """The XSPH-smoothed velocity of the owned rows (fluid rows only change).
 
     ``v``: (n_total, 2) velocity refreshed on the ghosts; ``mirrored``: ``v`` with the dummies
     carrying the mirrored velocity (``walls: mirror``, refreshed), or None (fluid neighbours only).
+    ``linear``: None, or ``(x, grad_u, grad_w)`` for ``correction: linear`` (module docstring):
+    the real positions ``(n_total, 2)`` and the owned rows' real velocity gradients
+    ``(n_owned, 2)`` each.
     """
     n = interp.shape[0]
     if mirrored is not None:
         others = mirrored
-        wsum = np.asarray(interp.sum(axis=1)).ravel()
+        present = np.ones(interp.shape[1])
     else:
         others = np.where(fluid[:, None], v, 0.0)
-        wsum = interp @ fluid.astype(float)
+        present = fluid.astype(float)
+    wsum = interp @ present
     smooth = np.column_stack((interp @ others[:, 0] - wsum * v[:n, 0],
                               interp @ others[:, 1] - wsum * v[:n, 1]))
+    if linear is not None:
+        x, grad_u, grad_w = linear
+        m1 = np.column_stack((interp @ (present * x[:, 0]) - wsum * x[:n, 0],
+                              interp @ (present * x[:, 1]) - wsum * x[:n, 1]))
+        smooth -= np.column_stack((np.sum(m1 * grad_u, axis=1), np.sum(m1 * grad_w, axis=1)))
     out = v[:n].copy()
     fo = fluid[:n]
     out[fo] += eps * smooth[fo]

@@ -168,7 +168,12 @@ class ISPH:
                 vnew = halo.refresh(vnew)
                 mirrored = (halo.refresh(walls.no_slip(vnew)) if s.xsph.walls == "mirror"
                             else None)
-                v_adv = stabilisation.xsph(ops.interp, vnew, fluid, s.xsph.epsilon, mirrored)
+                linear = None
+                if s.xsph.correction == "linear":
+                    v_ext = halo.refresh(walls.extended(vnew))
+                    linear = (P.x, ops.real_gradient(v_ext[:, 0]), ops.real_gradient(v_ext[:, 1]))
+                v_adv = stabilisation.xsph(ops.interp, vnew, fluid, s.xsph.epsilon, mirrored,
+                                           linear)
         P.v[:n] = v_adv if s.xsph.enabled and s.xsph.target == "velocity" else vnew[:n]
         return v_adv
 

@@ -1,0 +1,378 @@
+"""Wave accuracy (issue 22): linear sloshing, period and numerical damping.
+
+    ./run bench waves                          # every variant, one process each
+    ./run bench waves --only shipped_dx1 --jobs 2
+    ./run bench waves --report                 # CSV and plots from the runs already made
+
+Sloshing: cases/sloshing.yaml (first mode of a 0.5 m tank, released at rest with
+``eta = a cos(pi x / L)``) with overrides: dx, scheme, depth (kd), amplitude, stabilisation
+settings. Each variant runs four linear periods ``T = 2 pi / sqrt(g k tanh(k d))`` in its own
+process and samples every step the fluid's centre of mass, which sees the first mode only (and
+1/9 of the third): ``eta_1 = -(x_cm - L/2) pi^2 d / (2 L)``. A damped cosine
+``c + A exp(-lambda t) cos(omega t + phi)`` fitted to ``eta_1(t)`` gives the period error
+``2 pi / omega / T - 1`` and the amplitude lost per period ``1 - exp(-lambda 2 pi / omega)``.
+The largest fluid speed over the run is compared with linear theory's ``a omega / tanh(k d)``
+(the surface velocity at the walls' nodes): a ratio above 1 is noise.
+
+Physical damping: the laminar Stokes layers of a no-slip bed and walls take
+``lambda = sqrt(nu omega / 2) (int_bed U^2 + 2 int_wall W^2) / (g a^2 L)`` (energy
+``rho g a^2 L / 4``, dissipation ``rho sqrt(nu omega/2) U^2 / 2`` per unit wall area): 0.32 % per
+period for the shipped tank (nu = 1e-6 m^2/s); the variants' runs cannot resolve the 0.5 mm layer,
+so that is the floor, not a target.
+
+Solitary wave: cases/solitary_wave.yaml (H/d = 0.1 and 0.3 on d = 0.1 m, 10 and 20 particles per
+depth) travelling 30 depths; the crest of the column tops every 5 steps gives the crest height
+against the distance travelled and the celerity against sqrt(g (d + H)) (the first-order
+initial wave adjusts over the first depths; the change after 3 depths is the numerical part).
+
+Writes bench/results/waves_sloshing.csv, waves_sloshing.png (the eta_1 series),
+waves_sloshing_convergence.png (period error and loss against dx), waves_solitary.csv and
+waves_solitary.png; each variant's JSON stays in --runs (default runs/bench_waves) for --report.
+"""
+
+import csv
+import json
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+OUT = os.path.join(HERE, "results")
+sys.path.insert(0, HERE)
+import variants  # noqa: E402  (bench/variants.py: one process per variant)
+
+L = 0.5
+G = 9.81
+SHIPPED = {}                       # cases/sloshing.yaml as shipped (the hydrostatic tank's settings)
+
+#: one-at-a-time changes from the shipped settings (ablations, dx = 1 cm unless named)
+ABLATIONS = {
+    "xsph_walls_none": {"stabilisation.xsph.walls": "none"},
+    "xsph_advection": {"stabilisation.xsph.target": "advection"},
+    "xsph_eps0.01": {"stabilisation.xsph.epsilon": 0.01},
+    "xsph_off": {"stabilisation.xsph.enabled": False},
+    "ops_off": {"stabilisation.ops.enabled": False},
+    "ds_off": {"stabilisation.ds.enabled": False},
+    "ds_plane": {"stabilisation.ds.walls": "plane"},
+    "gamma0": {"stabilisation.gamma": 0.0},
+    "fs_half_cell": {"free_surface.pressure": "half_cell"},
+    "dt_half": {"time.dt_max": 2.5e-4},
+    "nu0": {"physics.nu": 0.0},
+    "xsph_linear": {"stabilisation.xsph.correction": "linear"},
+    "xsph_linear_walls_none": {"stabilisation.xsph.correction": "linear",
+                               "stabilisation.xsph.walls": "none"},
+}
+
+
+def _variants():
+    out = {}
+    for dx in (0.02, 0.01, 0.005):
+        for scheme in ("proposed", "conventional"):
+            tag = "" if scheme == "proposed" else "_conv"
+            out[f"shipped_dx{dx * 100:g}{tag}"] = dict(dx=dx, scheme=scheme, kd=np.pi / 2, a=0.005,
+                                                     over=SHIPPED)
+    for ratio in (0.1, 0.3):
+        for dx in (0.01, 0.005):
+            out[f"solitary_H{ratio:g}_dx{dx * 100:g}"] = dict(kind="solitary", dx=dx, ratio=ratio,
+                                                             over=SHIPPED)
+    for name, over in ABLATIONS.items():
+        out[f"{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005, over=over)
+    for kd in (0.5, 3.0):
+        out[f"shipped_kd{kd:g}_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd, a=0.02 * kd * L / np.pi,
+                                            over=SHIPPED)            # a/d = 0.02 as shipped
+    for a in (0.0025, 0.01):
+        out[f"shipped_a{a * 1000:g}mm_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=a,
+                                                  over=SHIPPED)
+    return out
+
+
+VARIANTS = _variants()
+
+
+def linear_period(d):
+    k = np.pi / L
+    return 2.0 * np.pi / np.sqrt(G * k * np.tanh(k * d))
+
+
+def stokes_layer_loss(d, nu=1e-6):
+    """Amplitude lost per period by the laminar Stokes layers (module docstring)."""
+    k = np.pi / L
+    om = 2.0 * np.pi / linear_period(d)
+    s = np.sinh(k * d)
+    bed = (om / s) ** 2 * L / 2.0
+    wall = (om / s) ** 2 * (np.sinh(2.0 * k * d) / (4.0 * k) - d / 2.0)
+    lam = np.sqrt(nu * om / 2.0) * 0.5 * (bed + 2.0 * wall) / (2.0 * G * L / 4.0)
+    return 1.0 - np.exp(-lam * linear_period(d))
+
+
+def one(name, runs_dir):
+    """Run one variant in this process; print its JSON line and keep it in ``runs_dir``."""
+    import petsc4py
+    petsc4py.init([sys.argv[0]])
+    v = VARIANTS[name]
+    row = (solitary if v.get("kind") == "solitary" else sloshing)(name, v, runs_dir)
+    with open(os.path.join(runs_dir, f"{name}.json"), "w") as fh:
+        json.dump(row, fh)
+    print(json.dumps({k: row[k] for k in row if not isinstance(row[k], list)}))
+
+
+def _load(case, name, over, runs_dir):
+    from sph2mpi.case.loading import dotted_overrides
+    from sph2mpi.simulation import load_case
+    pairs = [f"{k}={json.dumps(val)}" for k, val in over.items()]
+    pairs += [f"name={name}", f"output.directory={runs_dir}/{name}", "output.interval=100"]
+    return load_case(os.path.join(ROOT, "cases", case), overrides=dotted_overrides(pairs))
+
+
+def _run(sim, end, sample):
+    """Step to ``end`` calling ``sample()`` after each step; the failure message or ''."""
+    from sph2mpi.isph.step import UnstableRun
+    try:
+        while sim.t < end - 1e-12:
+            sim.step(until=end)
+            sample()
+    except UnstableRun as exc:
+        return str(exc)
+    return ""
+
+
+def solitary(name, v, runs_dir):
+    """A solitary wave of H/d = ``ratio`` on d = 0.1 m travelling 30 depths (cases/solitary_wave.yaml):
+    the crest of the column tops (fluid particles binned in columns of dx, the highest + dx/2, a
+    parabola through the three columns around the highest) every 5 steps."""
+    import time
+    from sph2mpi.core.particles import FLUID
+    d, dx = 0.1, v["dx"]
+    H = v["ratio"] * d
+    c = np.sqrt(G * (d + H))
+    end = 30.0 * d / c
+    sim = _load("solitary_wave.yaml", name, {"resolution.dx": dx, "fluid[0].wave.height": H,
+                                             "domain.z_top": d + H + 0.07, "time.end": end,
+                                             **v["over"]}, runs_dir)
+    n_fluid = int(np.count_nonzero(sim.particles.kind == FLUID))
+    t_s, crest_h, crest_x = [], [], []
+
+    def sample():
+        if sim.step_no % 5:
+            return
+        P = sim.particles
+        f = P.kind == FLUID
+        x, z = P.x[f, 0], P.x[f, 1]
+        col = np.floor(x / dx).astype(int)
+        top = np.full(col.max() + 1, -np.inf)
+        np.maximum.at(top, col, z)
+        k = int(np.clip(np.argmax(top), 1, top.size - 2))
+        y0, y1, y2 = top[k - 1:k + 2]
+        den = y0 - 2.0 * y1 + y2
+        off = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+        t_s.append(sim.t)
+        crest_h.append(y1 - 0.25 * (y0 - y2) * off + 0.5 * dx - d)
+        crest_x.append((k + 0.5 + off) * dx)
+
+    sample()
+    wall = time.perf_counter()
+    failure = _run(sim, end, sample)
+    return {"variant": name, "kind": "solitary", "dx": dx, "ratio": v["ratio"], "depth": d,
+            "height": H, "celerity_theory": c, "n_fluid": n_fluid, "steps": sim.step_no,
+            "t_end": sim.t, "wall_s": time.perf_counter() - wall, "failure": failure,
+            "overrides": v["over"], "t": t_s, "crest_height": crest_h, "crest_x": crest_x}
+
+
+def sloshing(name, v, runs_dir):
+    """Linear sloshing for four periods (module docstring)."""
+    import time
+    from sph2mpi.core.particles import FLUID
+    d = v["kd"] * L / np.pi
+    T = linear_period(d)
+    sim = _load("sloshing.yaml", name, {"resolution.dx": v["dx"], "scheme": v["scheme"],
+                                        "fluid[0].level": d, "fluid[0].wave.height": v["a"],
+                                        "domain.z_top": d + 0.1, "time.end": 4.0 * T, **v["over"]},
+                runs_dir)
+    fluid = sim.particles.kind == FLUID
+    t_s, eta, vmax = [], [], [0.0]
+
+    def sample():
+        P = sim.particles
+        f = P.kind == FLUID
+        xcm = float(np.sum(P.vol[f] * P.x[f, 0]) / np.sum(P.vol[f]))
+        t_s.append(sim.t)
+        eta.append(-(xcm - L / 2.0) * np.pi ** 2 * d / (2.0 * L))
+        vmax[0] = max(vmax[0], float(np.sqrt(np.max(np.sum(P.v[f] ** 2, axis=1)))))
+
+    sample()
+    wall = time.perf_counter()
+    failure = _run(sim, 4.0 * T, sample)
+    return {"variant": name, "kind": "sloshing", "dx": v["dx"], "scheme": v["scheme"],
+            "kd": v["kd"], "depth": d, "amplitude": v["a"], "T_linear": T,
+            "n_fluid": int(fluid.sum()), "steps": sim.step_no, "t_end": sim.t,
+            "wall_s": time.perf_counter() - wall, "vmax": vmax[0],
+            "v_linear": v["a"] * (2 * np.pi / T) / np.tanh(np.pi / L * d), "failure": failure,
+            "overrides": v["over"], "t": t_s, "eta1": eta}
+
+
+def fit(row):
+    """Period error, loss per period and initial amplitude of the damped cosine fitted to eta_1."""
+    from scipy.optimize import curve_fit
+    t, y = np.asarray(row["t"]), np.asarray(row["eta1"])
+    T = row["T_linear"]
+    if t[-1] < 2.0 * T:
+        return {"period_error": np.nan, "loss_per_period": np.nan, "a_fit": np.nan,
+                "zero_crossing_period_error": np.nan}
+    model = lambda t, c, A, lam, om, ph: c + A * np.exp(-lam * t) * np.cos(om * t + ph)  # noqa: E731
+    p0 = (0.0, y[0], 0.1, 2 * np.pi / T, 0.0)
+    (c, A, lam, om, ph), _ = curve_fit(model, t, y, p0=p0, maxfev=20000)
+    Tn = 2 * np.pi / om
+    # downward zero crossings of eta_1 - c, linearly interpolated
+    z = y - c
+    k = np.flatnonzero((z[:-1] > 0) & (z[1:] <= 0))
+    tc = t[k] - z[k] * (t[k + 1] - t[k]) / (z[k + 1] - z[k])
+    zc = float(np.mean(np.diff(tc)) / T - 1.0) if tc.size > 1 else np.nan
+    return {"period_error": Tn / T - 1.0, "loss_per_period": 1.0 - np.exp(-lam * Tn),
+            "a_fit": abs(A), "zero_crossing_period_error": zc}
+
+
+def solitary_summary(row):
+    """Crest height after the first 3 depths (the first-order wave adjusting to the full
+    equations) and at the end relative to H, its change per 10 depths over the rest, and the crest
+    celerity (a line through x_c(t) over the rest) relative to sqrt(g (d + H))."""
+    t, h, x = (np.asarray(row[k]) for k in ("t", "crest_height", "crest_x"))
+    d, H = row["depth"], row["height"]
+    travelled = (x - x[0]) / d
+    rest = travelled >= 3.0
+    if rest.sum() < 5:
+        return {"h3_over_H": np.nan, "h_end_over_H": np.nan, "change_per_10d": np.nan,
+                "celerity_error": np.nan, "depths_travelled": float(travelled[-1])}
+    slope = np.polyfit(travelled[rest], h[rest], 1)[0]
+    c = np.polyfit(t[rest], x[rest], 1)[0]
+    return {"h3_over_H": float(h[rest][0] / H), "h_end_over_H": float(h[-1] / H),
+            "change_per_10d": float(10.0 * slope / h[rest][0]),
+            "celerity_error": float(c / row["celerity_theory"] - 1.0),
+            "depths_travelled": float(travelled[-1])}
+
+
+def _write(path, keys, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, keys, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({**r, "overrides": json.dumps(r["overrides"])})
+
+
+def report(runs_dir):
+    rows = []
+    for name in VARIANTS:
+        path = os.path.join(runs_dir, f"{name}.json")
+        if os.path.exists(path):
+            with open(path) as fh:
+                r = json.load(fh)
+            r.update(solitary_summary(r) if r.get("kind") == "solitary" else fit(r))
+            rows.append(r)
+    if not rows:
+        print(f"no runs in {runs_dir}", file=sys.stderr)
+        return 1
+    os.makedirs(OUT, exist_ok=True)
+    slosh = [r for r in rows if r.get("kind", "sloshing") == "sloshing"]
+    sol = [r for r in rows if r.get("kind") == "solitary"]
+    if slosh:
+        _write(os.path.join(OUT, "waves_sloshing.csv"),
+               ["variant", "dx", "scheme", "kd", "depth", "amplitude", "T_linear", "period_error",
+                "zero_crossing_period_error", "loss_per_period", "a_fit", "vmax", "v_linear",
+                "n_fluid", "steps", "t_end", "wall_s", "failure", "overrides"], slosh)
+        for r in slosh:
+            print(f"{r['variant']:26s} period {100 * r['period_error']:+6.2f} %  loss/period "
+                  f"{100 * r['loss_per_period']:5.1f} %  vmax/v_lin {r['vmax'] / r['v_linear']:.2f}  "
+                  f"{r['steps']} steps {r['wall_s']:.0f} s {r['failure'][:80]}")
+        plot(slosh)
+    if sol:
+        _write(os.path.join(OUT, "waves_solitary.csv"),
+               ["variant", "dx", "ratio", "depth", "height", "celerity_theory", "celerity_error",
+                "h3_over_H", "h_end_over_H", "change_per_10d", "depths_travelled", "n_fluid",
+                "steps", "t_end", "wall_s", "failure", "overrides"], sol)
+        for r in sol:
+            print(f"{r['variant']:26s} crest after 3 d {r['h3_over_H']:.3f} H, end {r['h_end_over_H']:.3f} H "
+                  f"({r['depths_travelled']:.1f} d), {100 * r['change_per_10d']:+.2f} %/10 d, celerity "
+                  f"{100 * r['celerity_error']:+.2f} %  {r['wall_s']:.0f} s {r['failure'][:80]}")
+        plot_solitary(sol)
+    return 0
+
+
+def plot_solitary(rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for k, r in enumerate(rows):
+        x = (np.asarray(r["crest_x"]) - r["crest_x"][0]) / r["depth"]
+        ax.plot(x, np.asarray(r["crest_height"]) / r["height"], lw=1.0,
+                ls=("-", "--", ":", "-.")[k // 10 % 4], label=r["variant"])
+    ax.axhspan(0.97, 1.03, color="0.9", label="goal: within 3 %")
+    ax.set_xlabel("depths travelled")
+    ax.set_ylabel("crest height / H")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("solitary wave on constant depth (d = 0.1 m): bench/waves.py")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "waves_solitary.png"), dpi=110)
+    print(f"wrote {OUT}/waves_solitary.csv, waves_solitary.png")
+
+
+def plot(rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    for ax, pick in zip(axes, (lambda r: r["variant"].startswith("shipped_dx"),
+                               lambda r: r["dx"] == 0.01 and abs(r["kd"] - np.pi / 2) < 1e-9
+                               and r["amplitude"] == 0.005)):
+        for k, r in enumerate(x for x in rows if pick(x)):
+            t, y = np.asarray(r["t"]) / r["T_linear"], np.asarray(r["eta1"]) / r["amplitude"]
+            ax.plot(t, y, lw=1.0, ls=("-", "--", ":", "-.")[k // 10 % 4], label=r["variant"])
+        T = np.linspace(0, 4, 400)
+        ax.plot(T, np.cos(2 * np.pi * T), "k", lw=0.8, label="linear theory (undamped)")
+        ax.set_ylabel("eta_1 / a")
+        ax.legend(fontsize=7, ncol=3)
+    axes[0].set_title("sloshing, first mode from the centre of mass: resolution and scheme")
+    axes[1].set_title("dx = 1 cm, one change at a time")
+    axes[1].set_xlabel("t / T_linear")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "waves_sloshing.png"), dpi=110)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for scheme, mk in (("proposed", "o-"), ("conventional", "s--")):
+        rs = sorted((r for r in rows if r["variant"].startswith("shipped_dx") and r["scheme"] == scheme
+                     and np.isfinite(r["period_error"])), key=lambda r: r["dx"])
+        if not rs:
+            continue
+        dx = [100 * r["dx"] for r in rs]
+        axes[0].loglog(dx, [abs(r["period_error"]) * 100 for r in rs], mk, label=scheme)
+        axes[1].loglog(dx, [r["loss_per_period"] * 100 for r in rs], mk, label=scheme)
+    axes[0].axhline(0.5, color="gray", ls=":", label="goal (dx = 1 cm)")
+    axes[1].axhline(2.0, color="gray", ls=":", label="goal (dx = 1 cm)")
+    axes[1].axhline(100 * stokes_layer_loss(0.25), color="k", ls="-.", lw=0.8,
+                    label="laminar Stokes layers")
+    axes[0].set_ylabel("|period error| [%]")
+    axes[1].set_ylabel("amplitude lost per period [%]")
+    for ax in axes:
+        ax.set_xlabel("dx [cm]")
+        ax.legend(fontsize=8)
+    fig.suptitle("sloshing (kd = pi/2, a/d = 0.02), shipped settings: bench/waves.py")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "waves_sloshing_convergence.png"), dpi=110)
+    print(f"wrote {OUT}/waves_sloshing.csv, waves_sloshing.png, waves_sloshing_convergence.png")
+
+
+def main():
+    sys.argv, report_only = [a for a in sys.argv if a != "--report"], "--report" in sys.argv
+    args = variants.arguments(__doc__, VARIANTS, os.path.join(ROOT, "runs", "bench_waves"))
+    if args.one:
+        return one(*args.one)
+    os.makedirs(args.runs, exist_ok=True)
+    if not report_only:
+        variants.run_each(__file__, args.only or VARIANTS, args.runs, lambda r: (
+            f"{r['variant']:26s} {r['steps']} steps {r['wall_s']:.0f} s {r['failure'][:90]}"),
+            jobs=args.jobs)
+    return report(args.runs)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

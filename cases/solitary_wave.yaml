@@ -1,0 +1,49 @@
+# A solitary wave on constant depth (issue 22): H/d = 0.1 on d = 10 cm, crest at x = 1.5 m, moving
+# towards +x down a 6 m tank; by t = 2.9 s it has travelled 30 depths. Theory (first-order
+# Boussinesq, the initial condition, sph2mpi.scene.waves): celerity sqrt(g (d + H)) = 1.039 m/s and
+# a wave of permanent form. bench/waves.py measures the crest height and celerity along the way
+# (the crest of the column tops, + dx/2).
+# Keys not set here take the default case's values (python -m sph2mpi --print-default-case).
+name: solitary_wave
+
+domain:
+  x_min: 0.0
+  x_max: 6.0
+  z_top: 0.2               # side-wall dummies reach 10 cm above the still surface
+
+resolution:
+  dx: 0.01                 # 10 particles per depth
+
+transform:
+  kind: identity
+
+fluid:
+  - x: [0.0, 6.0]
+    level: 0.1             # still-water depth d [m]
+    wave: {kind: solitary, height: 0.01, x0: 1.5}   # crest height H [m] above the level, crest x [m]
+
+scheme: proposed
+
+stabilisation:             # the hydrostatic tank's (cases/hydrostatic_tank.yaml)
+  gamma: 0.01
+  ops: {enabled: true}
+  ds: {enabled: true}
+  xsph: {enabled: true, walls: mirror}
+
+time:
+  end: 2.9                 # 30 depths at the celerity
+  dt_max: 5.0e-4
+
+output:
+  interval: 0.1
+  gauge_interval: 0.005
+  gauge_estimator: fill    # the highest point where the kernel fill reaches 1/2
+  gauges:
+    - {name: x2, x: 2.0}
+    - {name: x3, x: 3.0}
+    - {name: x4, x: 4.0}
+    - {name: x4.5, x: 4.5}
+
+quick:                     # python -m sph2mpi cases/solitary_wave.yaml --quick
+  resolution: {dx: 0.025}
+  time: {end: 0.1}
