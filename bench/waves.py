@@ -1,7 +1,7 @@
 """Wave accuracy (issue 22): linear sloshing, period and numerical damping.
 
     ./run bench waves                          # every variant, one process each
-    ./run bench waves --only shipped_dx1 --jobs 2
+    ./run bench waves --only tank_dx1 waves_dx1 --jobs 2
     ./run bench waves --report                 # CSV and plots from the runs already made
 
 Sloshing: cases/sloshing.yaml (first mode of a 0.5 m tank, released at rest with
@@ -17,7 +17,7 @@ The largest fluid speed over the run is compared with linear theory's ``a omega 
 Physical damping: the laminar Stokes layers of a no-slip bed and walls take
 ``lambda = sqrt(nu omega / 2) (int_bed U^2 + 2 int_wall W^2) / (g a^2 L)`` (energy
 ``rho g a^2 L / 4``, dissipation ``rho sqrt(nu omega/2) U^2 / 2`` per unit wall area): 0.32 % per
-period for the shipped tank (nu = 1e-6 m^2/s); the variants' runs cannot resolve the 0.5 mm layer,
+period for the 0.5 m tank 0.25 m deep (nu = 1e-6 m^2/s); the variants' runs cannot resolve the 0.5 mm layer,
 so that is the floor, not a target.
 
 Solitary wave: cases/solitary_wave.yaml (H/d = 0.1 and 0.3 on d = 0.1 m, 10 and 20 particles per
@@ -26,7 +26,8 @@ against the distance travelled and the celerity against sqrt(g (d + H)) (the fir
 initial wave adjusts over the first depths; the change after 3 depths is the numerical part).
 
 Writes bench/results/waves_sloshing.csv, waves_sloshing.png (the eta_1 series),
-waves_sloshing_convergence.png (period error and loss against dx), waves_solitary.csv and
+waves_sloshing_convergence.png (period error and loss against dx), waves_ablations.png (the
+one-at-a-time changes at dx = 1 cm), waves_solitary.csv and
 waves_solitary.png; each variant's JSON stays in --runs (default runs/bench_waves) for --report.
 """
 
@@ -45,9 +46,12 @@ import variants  # noqa: E402  (bench/variants.py: one process per variant)
 
 L = 0.5
 G = 9.81
-SHIPPED = {}                       # cases/sloshing.yaml as shipped (the hydrostatic tank's settings)
+#: the hydrostatic tank's settings (cases/hydrostatic_tank.yaml; OPS + DS + XSPH on the velocity
+#: with the mirror, gamma 0.01, copy walls): the "tank_" variants and the base of the ablations
+TANK = {"stabilisation.xsph.walls": "mirror", "stabilisation.xsph.correction": "none",
+        "domain.wall_source": "copy"}
 
-#: one-at-a-time changes from the shipped settings (ablations, dx = 1 cm unless named)
+#: one-at-a-time changes from the hydrostatic tank's settings (TANK; ablations, dx = 1 cm)
 ABLATIONS = {
     "xsph_walls_none": {"stabilisation.xsph.walls": "none"},
     "xsph_advection": {"stabilisation.xsph.target": "advection"},
@@ -60,10 +64,35 @@ ABLATIONS = {
     "fs_half_cell": {"free_surface.pressure": "half_cell"},
     "dt_half": {"time.dt_max": 2.5e-4},
     "nu0": {"physics.nu": 0.0},
+    "bare": {"stabilisation.xsph.enabled": False, "stabilisation.ops.enabled": False,
+             "stabilisation.ds.enabled": False, "stabilisation.gamma": 0.0},
     "xsph_linear": {"stabilisation.xsph.correction": "linear"},
     "xsph_linear_walls_none": {"stabilisation.xsph.correction": "linear",
                                "stabilisation.xsph.walls": "none"},
+    "xsph_linear_walls_none_half_cell": {"stabilisation.xsph.correction": "linear",
+                                         "stabilisation.xsph.walls": "none",
+                                         "free_surface.pressure": "half_cell"},
+    "xsph_walls_none_half_cell": {"stabilisation.xsph.walls": "none",
+                                  "free_surface.pressure": "half_cell"},
+    "xsph_walls_none_eps0.01": {"stabilisation.xsph.walls": "none", "stabilisation.xsph.epsilon": 0.01},
+    "xsph_linear_walls_none_eps0.02": {"stabilisation.xsph.correction": "linear",
+                                       "stabilisation.xsph.walls": "none",
+                                       "stabilisation.xsph.epsilon": 0.02},
+    "xsph_off_impermeable": {"stabilisation.xsph.enabled": False, "domain.wall_source": "impermeable"},
+    "xsph_off_scan": {"stabilisation.xsph.enabled": False, "free_surface.scan": True},
+    "xsph_off_ds_plane": {"stabilisation.xsph.enabled": False, "stabilisation.ds.walls": "plane"},
 }
+for _eps in (0.005, 0.02, 0.05):   # the wave settings: XSPH without its first-moment term, impermeable walls
+    ABLATIONS[f"waves_eps{_eps:g}"] = {"stabilisation.xsph.correction": "linear",
+                                       "stabilisation.xsph.walls": "none",
+                                       "stabilisation.xsph.epsilon": _eps,
+                                       "domain.wall_source": "impermeable"}
+
+
+#: the wave settings (issue 22): XSPH without its first-moment term and without the mirror,
+#: impermeable walls in the PPE source (cases/sloshing.yaml, cases/solitary_wave.yaml)
+WAVES = {"stabilisation.xsph.correction": "linear", "stabilisation.xsph.walls": "none",
+         "domain.wall_source": "impermeable"}
 
 
 def _variants():
@@ -71,20 +100,25 @@ def _variants():
     for dx in (0.02, 0.01, 0.005):
         for scheme in ("proposed", "conventional"):
             tag = "" if scheme == "proposed" else "_conv"
-            out[f"shipped_dx{dx * 100:g}{tag}"] = dict(dx=dx, scheme=scheme, kd=np.pi / 2, a=0.005,
-                                                     over=SHIPPED)
+            out[f"tank_dx{dx * 100:g}{tag}"] = dict(dx=dx, scheme=scheme, kd=np.pi / 2, a=0.005,
+                                                     over=TANK)
+            out[f"waves_dx{dx * 100:g}{tag}"] = dict(dx=dx, scheme=scheme, kd=np.pi / 2, a=0.005,
+                                                   over=WAVES)
     for ratio in (0.1, 0.3):
         for dx in (0.01, 0.005):
-            out[f"solitary_H{ratio:g}_dx{dx * 100:g}"] = dict(kind="solitary", dx=dx, ratio=ratio,
-                                                             over=SHIPPED)
+            out[f"solitary_tank_H{ratio:g}_dx{dx * 100:g}"] = dict(kind="solitary", dx=dx, ratio=ratio,
+                                                             over=TANK)
+            out[f"solitary_waves_H{ratio:g}_dx{dx * 100:g}"] = dict(kind="solitary", dx=dx,
+                                                                   ratio=ratio, over=WAVES)
     for name, over in ABLATIONS.items():
-        out[f"{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005, over=over)
+        out[f"{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                  over={**TANK, **over})
     for kd in (0.5, 3.0):
-        out[f"shipped_kd{kd:g}_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd, a=0.02 * kd * L / np.pi,
-                                            over=SHIPPED)            # a/d = 0.02 as shipped
+        out[f"tank_kd{kd:g}_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd, a=0.02 * kd * L / np.pi,
+                                            over=TANK)            # a/d = 0.02 as shipped
     for a in (0.0025, 0.01):
-        out[f"shipped_a{a * 1000:g}mm_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=a,
-                                                  over=SHIPPED)
+        out[f"tank_a{a * 1000:g}mm_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=a,
+                                                  over=TANK)
     return out
 
 
@@ -191,7 +225,7 @@ def sloshing(name, v, runs_dir):
                                         "domain.z_top": d + 0.1, "time.end": 4.0 * T, **v["over"]},
                 runs_dir)
     fluid = sim.particles.kind == FLUID
-    t_s, eta, vmax = [], [], [0.0]
+    t_s, eta, vmax = [], [], [0.0, 0.0, 0.0, 0.0]       # |v|max, its t, x, z
 
     def sample():
         P = sim.particles
@@ -199,7 +233,10 @@ def sloshing(name, v, runs_dir):
         xcm = float(np.sum(P.vol[f] * P.x[f, 0]) / np.sum(P.vol[f]))
         t_s.append(sim.t)
         eta.append(-(xcm - L / 2.0) * np.pi ** 2 * d / (2.0 * L))
-        vmax[0] = max(vmax[0], float(np.sqrt(np.max(np.sum(P.v[f] ** 2, axis=1)))))
+        speed = np.sqrt(np.sum(P.v[f] ** 2, axis=1))
+        k = int(np.argmax(speed))
+        if speed[k] > vmax[0]:
+            vmax[:] = [float(speed[k]), sim.t, float(P.x[f][k, 0]), float(P.x[f][k, 1])]
 
     sample()
     wall = time.perf_counter()
@@ -207,7 +244,7 @@ def sloshing(name, v, runs_dir):
     return {"variant": name, "kind": "sloshing", "dx": v["dx"], "scheme": v["scheme"],
             "kd": v["kd"], "depth": d, "amplitude": v["a"], "T_linear": T,
             "n_fluid": int(fluid.sum()), "steps": sim.step_no, "t_end": sim.t,
-            "wall_s": time.perf_counter() - wall, "vmax": vmax[0],
+            "wall_s": time.perf_counter() - wall, "vmax": vmax[0], "vmax_at": vmax[1:],
             "v_linear": v["a"] * (2 * np.pi / T) / np.tanh(np.pi / L * d), "failure": failure,
             "overrides": v["over"], "t": t_s, "eta1": eta}
 
@@ -278,11 +315,12 @@ def report(runs_dir):
     if slosh:
         _write(os.path.join(OUT, "waves_sloshing.csv"),
                ["variant", "dx", "scheme", "kd", "depth", "amplitude", "T_linear", "period_error",
-                "zero_crossing_period_error", "loss_per_period", "a_fit", "vmax", "v_linear",
-                "n_fluid", "steps", "t_end", "wall_s", "failure", "overrides"], slosh)
+                "zero_crossing_period_error", "loss_per_period", "a_fit", "vmax", "vmax_at",
+                "v_linear", "n_fluid", "steps", "t_end", "wall_s", "failure", "overrides"], slosh)
         for r in slosh:
             print(f"{r['variant']:26s} period {100 * r['period_error']:+6.2f} %  loss/period "
                   f"{100 * r['loss_per_period']:5.1f} %  vmax/v_lin {r['vmax'] / r['v_linear']:.2f}  "
+                  f"(t, x, z = {', '.join(f'{q:.3f}' for q in r.get('vmax_at', []))})  "
                   f"{r['steps']} steps {r['wall_s']:.0f} s {r['failure'][:80]}")
         plot(slosh)
     if sol:
@@ -317,35 +355,70 @@ def plot_solitary(rows):
     print(f"wrote {OUT}/waves_solitary.csv, waves_solitary.png")
 
 
+def plot_ablations(rows):
+    """Horizontal bars: period error, loss per period and |v|max / linear theory per variant."""
+    import matplotlib.pyplot as plt
+    rows = sorted(rows, key=lambda r: (not r["variant"].startswith("tank"), r["variant"]))
+    names = [r["variant"].replace("_dx1", "") for r in rows]
+    y = np.arange(len(rows))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 0.3 * len(rows) + 1.5), sharey=True)
+    stopped = [bool(r["failure"]) for r in rows]
+    for ax, vals, label, goal in (
+            (axes[0], [100 * r["period_error"] for r in rows], "period error [%]", 0.5),
+            (axes[1], [100 * r["loss_per_period"] for r in rows], "amplitude lost per period [%]", 2.0),
+            (axes[2], [r["vmax"] / r["v_linear"] for r in rows], "|v|max / (a omega / tanh kd)", 1.0)):
+        vals = np.nan_to_num(np.asarray(vals, dtype=float), nan=0.0)
+        ax.barh(y, vals, color=["0.7" if s else ("C3" if n.startswith("waves") else "C0")
+                                for s, n in zip(stopped, names)])
+        ax.axvline(goal, color="gray", ls=":")
+        if goal != 1.0:
+            ax.axvline(-goal, color="gray", ls=":")
+        ax.set_xlabel(label)
+    axes[2].set_xscale("log")
+    axes[0].set_yticks(y)
+    axes[0].set_yticklabels([n + (" (stopped)" if s else "") for n, s in zip(names, stopped)], fontsize=7)
+    axes[0].invert_yaxis()
+    fig.suptitle("sloshing at dx = 1 cm, one change at a time (bench/waves.py); dotted: the goals")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "waves_ablations.png"), dpi=110)
+
+
 def plot(rows):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
-    for ax, pick in zip(axes, (lambda r: r["variant"].startswith("shipped_dx"),
-                               lambda r: r["dx"] == 0.01 and abs(r["kd"] - np.pi / 2) < 1e-9
-                               and r["amplitude"] == 0.005)):
+    panels = ((lambda r: r["variant"].startswith(("tank_dx", "waves_dx")) and r["dx"] == 0.01,
+               "dx = 1 cm: the hydrostatic tank's settings (tank_) and the wave settings (waves_)"),
+              (lambda r: r["variant"].startswith("waves_dx"), "the wave settings: resolution and scheme"))
+    for ax, (pick, title) in zip(axes, panels):
         for k, r in enumerate(x for x in rows if pick(x)):
             t, y = np.asarray(r["t"]) / r["T_linear"], np.asarray(r["eta1"]) / r["amplitude"]
             ax.plot(t, y, lw=1.0, ls=("-", "--", ":", "-.")[k // 10 % 4], label=r["variant"])
         T = np.linspace(0, 4, 400)
         ax.plot(T, np.cos(2 * np.pi * T), "k", lw=0.8, label="linear theory (undamped)")
         ax.set_ylabel("eta_1 / a")
-        ax.legend(fontsize=7, ncol=3)
-    axes[0].set_title("sloshing, first mode from the centre of mass: resolution and scheme")
-    axes[1].set_title("dx = 1 cm, one change at a time")
-    axes[1].set_xlabel("t / T_linear")
+        ax.set_title(title, fontsize=10)
+        ax.legend(fontsize=6, ncol=4)
+    axes[-1].set_xlabel("t / T_linear")
+    fig.suptitle("sloshing, first mode from the centre of mass (bench/waves.py)")
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "waves_sloshing.png"), dpi=110)
+    plot_ablations([r for r in rows if r["dx"] == 0.01 and r["scheme"] == "proposed"
+                    and abs(r["kd"] - np.pi / 2) < 1e-9 and r["amplitude"] == 0.005])
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for scheme, mk in (("proposed", "o-"), ("conventional", "s--")):
-        rs = sorted((r for r in rows if r["variant"].startswith("shipped_dx") and r["scheme"] == scheme
-                     and np.isfinite(r["period_error"])), key=lambda r: r["dx"])
-        if not rs:
-            continue
-        dx = [100 * r["dx"] for r in rs]
-        axes[0].loglog(dx, [abs(r["period_error"]) * 100 for r in rs], mk, label=scheme)
-        axes[1].loglog(dx, [r["loss_per_period"] * 100 for r in rs], mk, label=scheme)
+    for family, colour in (("tank_dx", "C0"), ("waves_dx", "C3")):
+        for scheme, mk in (("proposed", "o-"), ("conventional", "s--")):
+            rs = sorted((r for r in rows if r["variant"].startswith(family) and r["scheme"] == scheme
+                         and np.isfinite(r["period_error"])), key=lambda r: r["dx"])
+            if not rs:
+                continue
+            dx = [100 * r["dx"] for r in rs]
+            label = f"{family.rstrip('_dx')} settings, {scheme}"
+            axes[0].loglog(dx, [max(abs(r["period_error"]), 1e-5) * 100 for r in rs], mk,
+                           color=colour, label=label)
+            axes[1].semilogx(dx, [r["loss_per_period"] * 100 for r in rs], mk, color=colour,
+                             label=label)
     axes[0].axhline(0.5, color="gray", ls=":", label="goal (dx = 1 cm)")
     axes[1].axhline(2.0, color="gray", ls=":", label="goal (dx = 1 cm)")
     axes[1].axhline(100 * stokes_layer_loss(0.25), color="k", ls="-.", lw=0.8,
@@ -354,11 +427,12 @@ def plot(rows):
     axes[1].set_ylabel("amplitude lost per period [%]")
     for ax in axes:
         ax.set_xlabel("dx [cm]")
-        ax.legend(fontsize=8)
-    fig.suptitle("sloshing (kd = pi/2, a/d = 0.02), shipped settings: bench/waves.py")
+        ax.legend(fontsize=7)
+    fig.suptitle("sloshing (kd = pi/2, a/d = 0.02): bench/waves.py")
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "waves_sloshing_convergence.png"), dpi=110)
-    print(f"wrote {OUT}/waves_sloshing.csv, waves_sloshing.png, waves_sloshing_convergence.png")
+    print(f"wrote {OUT}/waves_sloshing.csv, waves_sloshing.png, waves_sloshing_convergence.png, "
+          "waves_ablations.png")
 
 
 def main():

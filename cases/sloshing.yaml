@@ -1,9 +1,10 @@
 # Linear sloshing (issue 22): the first mode of a 50 cm tank 25 cm deep, released at rest with the
 # surface eta = 5 mm cos(pi x / 0.5 m) (a standing wave of wavelength 1 m, its crest at the left
 # wall). Linear theory: period T = 2 pi / sqrt(g k tanh(k d)), k = pi / L: 0.8357 s (kd = 1.571);
-# nu = 1e-6 m^2/s damps it by about 0.1 % per period (boundary layers), so what the run loses is
-# numerical. bench/waves.py measures the period and the amplitude lost per period from the fluid's
-# centre of mass (mode 1 only: x_cm - L/2 = -2 L eta_1 / (pi^2 d)) and the wall gauges.
+# nu = 1e-6 m^2/s damps it by 0.32 % per period in laminar Stokes layers (bench/waves.py), so what
+# the run loses beyond that is numerical. bench/waves.py measures the period and the amplitude lost
+# per period from the fluid's centre of mass (mode 1 only: x_cm - L/2 = -2 L eta_1 / (pi^2 d)).
+# Measured at dx = 1 cm (docs/waves.md): period +0.64 %, 0.7 % of the amplitude lost per period.
 # Keys not set here take the default case's values (python -m sph2mpi --print-default-case).
 name: sloshing
 
@@ -11,6 +12,8 @@ domain:
   x_min: 0.0
   x_max: 0.5
   z_top: 0.35              # side-wall dummies reach 10 cm above the still surface
+  wall_source: impermeable # the PPE sees the walls' no-penetration (with copy the surface particle at
+                           # a wall drifts off it: noise from t = 0.9 s at dx = 1 cm)
 
 resolution:
   dx: 0.01                 # 50 x 25 fluid particles
@@ -25,11 +28,11 @@ fluid:
 
 scheme: proposed
 
-stabilisation:             # the hydrostatic tank's (cases/hydrostatic_tank.yaml)
-  gamma: 0.01
-  ops: {enabled: true}
-  ds: {enabled: true}
-  xsph: {enabled: true, walls: mirror}
+stabilisation:             # the wave settings (docs/waves.md): OPS + DS + XSPH as in the still tanks, but
+  gamma: 0.01              # XSPH without the wall mirror (a no-slip drag: 40 % of the sloshing amplitude
+  ops: {enabled: true}     # lost per period at dx = 1 cm) and without its first-moment term at the
+  ds: {enabled: true}      # surface (correction: linear), and impermeable walls in the PPE source
+  xsph: {enabled: true, walls: none, correction: linear}
 
 time:
   end: 3.3428              # 4 linear periods

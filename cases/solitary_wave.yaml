@@ -10,6 +10,7 @@ domain:
   x_min: 0.0
   x_max: 6.0
   z_top: 0.2               # side-wall dummies reach 10 cm above the still surface
+  wall_source: impermeable # the PPE sees the walls' no-penetration (docs/waves.md)
 
 resolution:
   dx: 0.01                 # 10 particles per depth
@@ -24,11 +25,11 @@ fluid:
 
 scheme: proposed
 
-stabilisation:             # the hydrostatic tank's (cases/hydrostatic_tank.yaml)
-  gamma: 0.01
-  ops: {enabled: true}
-  ds: {enabled: true}
-  xsph: {enabled: true, walls: mirror}
+stabilisation:             # the wave settings (docs/waves.md): OPS + DS + XSPH as in the still tanks, but
+  gamma: 0.01              # XSPH without the wall mirror (a no-slip drag: 40 % of the sloshing amplitude
+  ops: {enabled: true}     # lost per period at dx = 1 cm) and without its first-moment term at the
+  ds: {enabled: true}      # surface (correction: linear), and impermeable walls in the PPE source
+  xsph: {enabled: true, walls: none, correction: linear}
 
 time:
   end: 2.9                 # 30 depths at the celerity
