@@ -113,12 +113,13 @@ def _variants():
     for name, over in ABLATIONS.items():
         out[f"{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
                                   over={**TANK, **over})
-    for kd in (0.5, 3.0):
-        out[f"tank_kd{kd:g}_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd, a=0.02 * kd * L / np.pi,
-                                            over=TANK)            # a/d = 0.02 as shipped
-    for a in (0.0025, 0.01):
-        out[f"tank_a{a * 1000:g}mm_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=a,
-                                                  over=TANK)
+    for family, over in (("tank", TANK), ("waves", WAVES)):
+        for kd in (0.5, 3.0):                                       # a/d = 0.02 as shipped
+            out[f"{family}_kd{kd:g}_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd,
+                                                 a=0.02 * kd * L / np.pi, over=over)
+        for a in (0.0025, 0.01):
+            out[f"{family}_a{a * 1000:g}mm_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2,
+                                                        a=a, over=over)
     return out
 
 
