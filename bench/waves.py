@@ -21,9 +21,10 @@ period for the 0.5 m tank 0.25 m deep (nu = 1e-6 m^2/s); the variants' runs cann
 so that is the floor, not a target.
 
 Solitary wave: cases/solitary_wave.yaml (H/d = 0.1 and 0.3 on d = 0.1 m, 10 and 20 particles per
-depth) travelling 30 depths; the crest of the column tops every 5 steps gives the crest height
-against the distance travelled and the celerity against sqrt(g (d + H)) (the first-order
-initial wave adjusts over the first depths; the change after 3 depths is the numerical part).
+depth) travelling 30 depths; the crest (the depth the ``volume`` gauge reads, see
+:func:`solitary`) every 5 steps gives the crest height against the distance travelled and the
+celerity against sqrt(g (d + H)) (the first-order initial wave adjusts over the first depths; the
+change after 3 depths is the numerical part).
 
 Writes bench/results/waves_sloshing.csv, waves_sloshing.png (the eta_1 series),
 waves_sloshing_convergence.png (period error and loss against dx), waves_ablations.png (the
@@ -95,6 +96,19 @@ WAVES = {"stabilisation.xsph.correction": "linear", "stabilisation.xsph.walls": 
          "domain.wall_source": "impermeable"}
 
 
+#: one-at-a-time changes from the wave settings (what is left of the phase error)
+WAVE_ABLATIONS = {
+    "half_cell": {"free_surface.pressure": "half_cell"},
+    "dt_half": {"time.dt_max": 2.5e-4},
+    "rows_still": {"fluid[0].wave.rows": "still"},
+    "ops_vc": {"stabilisation.ops.velocity_correction": True},
+    "gamma0": {"stabilisation.gamma": 0.0},
+    "ds_plane": {"stabilisation.ds.walls": "plane"},
+    "quintic": {"resolution.kernel": "quintic_spline"},
+    "cfl_adaptive": {"time.fixed_dt": False, "time.dt_max": 2.0e-3},
+}
+
+
 def _variants():
     out = {}
     for dx in (0.02, 0.01, 0.005):
@@ -110,9 +124,16 @@ def _variants():
                                                              over=TANK)
             out[f"solitary_waves_H{ratio:g}_dx{dx * 100:g}"] = dict(kind="solitary", dx=dx,
                                                                    ratio=ratio, over=WAVES)
+    for name, over in WAVE_ABLATIONS.items():
+        out[f"waves_{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                        over={**WAVES, **over})
     for name, over in ABLATIONS.items():
         out[f"{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
                                   over={**TANK, **over})
+    for kd in (0.5, np.pi / 2):   # the particles fill d + dx/2; theory for d (the depth deficit)
+        out[f"waves_kd{kd:.2g}_plus_half_dx_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd,
+                                                        a=0.02 * kd * L / np.pi, over=WAVES,
+                                                        extra_depth=0.005)
     for family, over in (("tank", TANK), ("waves", WAVES)):
         for kd in (0.5, 3.0):                                       # a/d = 0.02 as shipped
             out[f"{family}_kd{kd:g}_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd,
@@ -174,11 +195,14 @@ def _run(sim, end, sample):
 
 
 def solitary(name, v, runs_dir):
-    """A solitary wave of H/d = ``ratio`` on d = 0.1 m travelling 30 depths (cases/solitary_wave.yaml):
-    the crest of the column tops (fluid particles binned in columns of dx, the highest + dx/2, a
-    parabola through the three columns around the highest) every 5 steps."""
+    """A solitary wave of H/d = ``ratio`` on d = 0.1 m travelling 30 depths (cases/solitary_wave.yaml),
+    every 5 steps: the crest from the water depth of the ``volume`` gauge estimator (the fluid
+    volume over a vertical line, sph2mpi.io.diagnostics) at five lines dx apart around the highest
+    column (fluid binned in columns of dx), a parabola through the deepest three; and the highest
+    particle + dx/2 (which reads a crest stretched by the initial layout low by dx/(2 d))."""
     import time
     from sph2mpi.core.particles import FLUID
+    from sph2mpi.io import diagnostics
     d, dx = 0.1, v["dx"]
     H = v["ratio"] * d
     c = np.sqrt(G * (d + H))
@@ -187,7 +211,8 @@ def solitary(name, v, runs_dir):
                                              "domain.z_top": d + H + 0.07, "time.end": end,
                                              **v["over"]}, runs_dir)
     n_fluid = int(np.count_nonzero(sim.particles.kind == FLUID))
-    t_s, crest_h, crest_x = [], [], []
+    t_s, crest_h, crest_x, tops = [], [], [], []
+    rc = sim.kernel.support_radius(sim.h)
 
     def sample():
         if sim.step_no % 5:
@@ -199,12 +224,19 @@ def solitary(name, v, runs_dir):
         top = np.full(col.max() + 1, -np.inf)
         np.maximum.at(top, col, z)
         k = int(np.clip(np.argmax(top), 1, top.size - 2))
-        y0, y1, y2 = top[k - 1:k + 2]
+        xc = (k + 0.5) * dx
+        near = np.flatnonzero(f & (np.abs(P.x[:, 0] - xc) < 4.0 * dx + rc))
+        xs = xc + dx * np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+        level = diagnostics.water_levels(P.subset(near), sim.transform, xs, dx, rc,
+                                         estimator="volume", kernel=sim.kernel, h=sim.h)
+        j = int(np.clip(np.nanargmax(level), 1, 3))
+        y0, y1, y2 = level[j - 1:j + 2]
         den = y0 - 2.0 * y1 + y2
-        off = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+        off = float(np.clip(0.5 * (y0 - y2) / den, -1.0, 1.0)) if den < 0 else 0.0
         t_s.append(sim.t)
-        crest_h.append(y1 - 0.25 * (y0 - y2) * off + 0.5 * dx - d)
-        crest_x.append((k + 0.5 + off) * dx)
+        crest_h.append(float(y1 - 0.25 * (y0 - y2) * off) - d)
+        crest_x.append(float(xs[j] + off * dx))
+        tops.append(float(top[k]) + 0.5 * dx - d)
 
     sample()
     wall = time.perf_counter()
@@ -212,7 +244,8 @@ def solitary(name, v, runs_dir):
     return {"variant": name, "kind": "solitary", "dx": dx, "ratio": v["ratio"], "depth": d,
             "height": H, "celerity_theory": c, "n_fluid": n_fluid, "steps": sim.step_no,
             "t_end": sim.t, "wall_s": time.perf_counter() - wall, "failure": failure,
-            "overrides": v["over"], "t": t_s, "crest_height": crest_h, "crest_x": crest_x}
+            "overrides": v["over"], "t": t_s, "crest_height": crest_h, "crest_x": crest_x,
+            "crest_top_particle": tops}
 
 
 def sloshing(name, v, runs_dir):
@@ -222,7 +255,8 @@ def sloshing(name, v, runs_dir):
     d = v["kd"] * L / np.pi
     T = linear_period(d)
     sim = _load("sloshing.yaml", name, {"resolution.dx": v["dx"], "scheme": v["scheme"],
-                                        "fluid[0].level": d, "fluid[0].wave.height": v["a"],
+                                        "fluid[0].level": d + v.get("extra_depth", 0.0),
+                                        "fluid[0].wave.height": v["a"],
                                         "domain.z_top": d + 0.1, "time.end": 4.0 * T, **v["over"]},
                 runs_dir)
     fluid = sim.particles.kind == FLUID
@@ -272,22 +306,25 @@ def fit(row):
 
 
 def solitary_summary(row):
-    """Crest height after the first 3 depths (the first-order wave adjusting to the full
-    equations) and at the end relative to H, its change per 10 depths over the rest, and the crest
-    celerity (a line through x_c(t) over the rest) relative to sqrt(g (d + H))."""
+    """The crest the gauge reads at t = 0 relative to H (the estimator's own error on the exact
+    initial surface); relative to that reading, the crest after the first 3 depths (the
+    first-order wave adjusting to the full equations) and at the end, and the change per 10
+    depths over the rest; the crest celerity (a line through x_c(t) over the rest) relative to
+    sqrt(g (d + H))."""
     t, h, x = (np.asarray(row[k]) for k in ("t", "crest_height", "crest_x"))
     d, H = row["depth"], row["height"]
     travelled = (x - x[0]) / d
     rest = travelled >= 3.0
+    nan = {"h0_over_H": float(h[0] / H), "h3_over_h0": np.nan, "h_end_over_h0": np.nan,
+           "change_per_10d": np.nan, "celerity_error": np.nan,
+           "depths_travelled": float(travelled[-1])}
     if rest.sum() < 5:
-        return {"h3_over_H": np.nan, "h_end_over_H": np.nan, "change_per_10d": np.nan,
-                "celerity_error": np.nan, "depths_travelled": float(travelled[-1])}
+        return nan
     slope = np.polyfit(travelled[rest], h[rest], 1)[0]
     c = np.polyfit(t[rest], x[rest], 1)[0]
-    return {"h3_over_H": float(h[rest][0] / H), "h_end_over_H": float(h[-1] / H),
+    return {**nan, "h3_over_h0": float(h[rest][0] / h[0]), "h_end_over_h0": float(h[-1] / h[0]),
             "change_per_10d": float(10.0 * slope / h[rest][0]),
-            "celerity_error": float(c / row["celerity_theory"] - 1.0),
-            "depths_travelled": float(travelled[-1])}
+            "celerity_error": float(c / row["celerity_theory"] - 1.0)}
 
 
 def _write(path, keys, rows):
@@ -327,10 +364,12 @@ def report(runs_dir):
     if sol:
         _write(os.path.join(OUT, "waves_solitary.csv"),
                ["variant", "dx", "ratio", "depth", "height", "celerity_theory", "celerity_error",
-                "h3_over_H", "h_end_over_H", "change_per_10d", "depths_travelled", "n_fluid",
+                "h0_over_H", "h3_over_h0", "h_end_over_h0", "change_per_10d", "depths_travelled",
+                "n_fluid",
                 "steps", "t_end", "wall_s", "failure", "overrides"], sol)
         for r in sol:
-            print(f"{r['variant']:26s} crest after 3 d {r['h3_over_H']:.3f} H, end {r['h_end_over_H']:.3f} H "
+            print(f"{r['variant']:26s} read at t = 0 {r['h0_over_H']:.3f} H; after 3 d {r['h3_over_h0']:.3f}, "
+                  f"end {r['h_end_over_h0']:.3f} of that "
                   f"({r['depths_travelled']:.1f} d), {100 * r['change_per_10d']:+.2f} %/10 d, celerity "
                   f"{100 * r['celerity_error']:+.2f} %  {r['wall_s']:.0f} s {r['failure'][:80]}")
         plot_solitary(sol)
@@ -344,11 +383,11 @@ def plot_solitary(rows):
     fig, ax = plt.subplots(figsize=(9, 4))
     for k, r in enumerate(rows):
         x = (np.asarray(r["crest_x"]) - r["crest_x"][0]) / r["depth"]
-        ax.plot(x, np.asarray(r["crest_height"]) / r["height"], lw=1.0,
+        ax.plot(x, np.asarray(r["crest_height"]) / r["crest_height"][0], lw=1.0,
                 ls=("-", "--", ":", "-.")[k // 10 % 4], label=r["variant"])
     ax.axhspan(0.97, 1.03, color="0.9", label="goal: within 3 %")
     ax.set_xlabel("depths travelled")
-    ax.set_ylabel("crest height / H")
+    ax.set_ylabel("crest height / its reading at t = 0")
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("solitary wave on constant depth (d = 0.1 m): bench/waves.py")
     fig.tight_layout()
