@@ -38,10 +38,8 @@ class PPESystem:
 
 def shortened_divergence(div_star, div_n, dt, dt_nominal):
     """``div v* + (dt/dt_n - 1) div v^N = div v^N dt/dt_n + dt div a``: the PPE source's divergence
-    when the step is shortened from ``dt_n`` to ``dt`` (module docstring); ``div_star`` itself when
-    ``dt == dt_n``."""
-    if dt == dt_nominal:
-        return div_star
+    when the step is shortened from ``dt_n`` to ``dt`` (module docstring; the step calls it only
+    then, ``div_star`` being the source itself otherwise)."""
     return div_star + (dt / dt_nominal - 1.0) * div_n
 
 

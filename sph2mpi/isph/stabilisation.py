@@ -100,10 +100,11 @@ def xsph(interp, v, fluid, eps, mirrored=None, linear=None):
     if mirrored is not None:
         others = mirrored
         present = np.ones(interp.shape[1])
+        wsum = np.asarray(interp.sum(axis=1)).ravel()
     else:
         others = np.where(fluid[:, None], v, 0.0)
         present = fluid.astype(float)
-    wsum = interp @ present
+        wsum = interp @ present
     smooth = np.column_stack((interp @ others[:, 0] - wsum * v[:n, 0],
                               interp @ others[:, 1] - wsum * v[:n, 1]))
     if linear is not None:
