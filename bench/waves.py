@@ -50,7 +50,7 @@ G = 9.81
 #: the hydrostatic tank's settings (cases/hydrostatic_tank.yaml; OPS + DS + XSPH on the velocity
 #: with the mirror, gamma 0.01, copy walls): the "tank_" variants and the base of the ablations
 TANK = {"stabilisation.xsph.walls": "mirror", "stabilisation.xsph.correction": "none",
-        "domain.wall_source": "copy"}
+        "domain.wall_source": "copy", "free_surface.pressure": "zero"}
 
 #: one-at-a-time changes from the hydrostatic tank's settings (TANK; ablations, dx = 1 cm)
 ABLATIONS = {
@@ -93,7 +93,12 @@ for _eps in (0.005, 0.02, 0.05):   # the wave settings: XSPH without its first-m
 #: the wave settings (issue 22): XSPH without its first-moment term and without the mirror,
 #: impermeable walls in the PPE source (cases/sloshing.yaml, cases/solitary_wave.yaml)
 WAVES = {"stabilisation.xsph.correction": "linear", "stabilisation.xsph.walls": "none",
-         "domain.wall_source": "impermeable"}
+         "domain.wall_source": "impermeable", "free_surface.pressure": "zero"}
+
+
+#: the wave settings with the surface condition on the water surface (``dynamic``,
+#: sph2mpi.isph.free_surface): what cases/sloshing.yaml and cases/solitary_wave.yaml ship
+DYNAMIC = {**WAVES, "free_surface.pressure": "dynamic"}
 
 
 #: one-at-a-time changes from the wave settings (what is left of the phase error)
@@ -124,12 +129,42 @@ def _variants():
                                                              over=TANK)
             out[f"solitary_waves_H{ratio:g}_dx{dx * 100:g}"] = dict(kind="solitary", dx=dx,
                                                                    ratio=ratio, over=WAVES)
+        for dx in (0.01, 0.005):
+            out[f"solitary_dynamic_H{ratio:g}_dx{dx * 100:g}"] = dict(
+                kind="solitary", dx=dx, ratio=ratio, over=DYNAMIC)
+        out[f"solitary_third_H{ratio:g}_dx1"] = dict(   # the third-order initial wave
+            kind="solitary", dx=0.01, ratio=ratio,
+            over={**DYNAMIC, "fluid[0].wave.theory": "third_order"})
     for name, over in WAVE_ABLATIONS.items():
         out[f"waves_{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
                                         over={**WAVES, **over})
     for name, over in ABLATIONS.items():
         out[f"{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
                                   over={**TANK, **over})
+    dynamic = DYNAMIC
+    for dx in (0.02, 0.01, 0.005):
+        out[f"dynamic_dx{dx * 100:g}"] = dict(dx=dx, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                              over=dynamic)
+    out["dynamic_ops_off_dx2"] = dict(dx=0.02, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                      over={**dynamic, "stabilisation.ops.enabled": False})
+    out["waves_ops_off_dx2"] = dict(dx=0.02, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                    over={**WAVES, "stabilisation.ops.enabled": False})
+    for dx in (0.02, 0.01):
+        out[f"dynamic_eps0.02_dx{dx * 100:g}"] = dict(
+            dx=dx, scheme="proposed", kd=np.pi / 2, a=0.005,
+            over={**dynamic, "stabilisation.xsph.epsilon": 0.02})
+    for name, change in (("ds_off", {"stabilisation.ds.enabled": False}),
+                         ("xsph_off", {"stabilisation.xsph.enabled": False}),
+                         ("gamma0", {"stabilisation.gamma": 0.0})):
+        out[f"dynamic_{name}_dx2"] = dict(dx=0.02, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                          over={**dynamic, **change})
+    out["waves_xsph_off_dx2"] = dict(dx=0.02, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                     over={**WAVES, "stabilisation.xsph.enabled": False})
+    out["dynamic_dt_half_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                      over={**dynamic, "time.dt_max": 2.5e-4})
+    for kd in (0.5, 3.0):
+        out[f"dynamic_kd{kd:g}_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd,
+                                            a=0.02 * kd * L / np.pi, over=dynamic)
     for kd in (0.5, np.pi / 2):   # the particles fill d + dx/2; theory for d (the depth deficit)
         out[f"waves_kd{kd:.2g}_plus_half_dx_dx1"] = dict(dx=0.01, scheme="proposed", kd=kd,
                                                         a=0.02 * kd * L / np.pi, over=WAVES,

@@ -483,7 +483,7 @@ def _wave(region, bed, gravity):
                             d=region.level - float(bed.h(np.array([w.x0]))[0]),
                             direction=w.direction, gravity=gravity)
     return SolitaryWave(H=w.height, d=region.level - float(bed.h(np.array([w.x0]))[0]), x0=w.x0,
-                        bottom=bed, direction=w.direction, gravity=gravity)
+                        bottom=bed, direction=w.direction, gravity=gravity, theory=w.theory)
 
 
 def _hms(seconds):

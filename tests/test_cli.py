@@ -95,6 +95,15 @@ BAD = [
     ("cosine-wavelength-zero",
      "transform: {{kind: bottom_fitted, bottom: {{kind: cosine, R: 0.05, Lx: 0}}}}\n" + SAFE,
      "transform.bottom.Lx: must be > 0", ["got 0.0"]),
+    ("theory-on-a-standing-wave",
+     "fluid: [{{x: [0.0, 0.5], level: 0.2, wave: {{kind: standing, height: 0.01, wavelength: 1.0, "
+     "x0: 0.0, theory: third_order}}}}]\n" + SAFE,
+     "fluid[0].wave.theory: only a solitary wave has one", ["got 'third_order'"]),
+    ("unknown-solitary-theory",
+     "fluid: [{{x: [0.0, 0.5], level: 0.2, wave: {{kind: solitary, height: 0.01, x0: 0.2, "
+     "theory: fifth}}}}]\n" + SAFE,
+     "fluid[0].wave.theory: unknown solitary wave theory",
+     ["got 'fifth'", "allowed: first_order, third_order"]),
     ("unknown-kernel", "resolution: {{kernel: gaussian}}\n" + SAFE,
      "resolution.kernel: unknown kernel", ["got 'gaussian'", "wendland_c2, quintic_spline"]),
     ("unknown-scheme", "scheme: fancy\n" + SAFE,

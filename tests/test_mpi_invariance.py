@@ -40,6 +40,13 @@ def dam_over_bump_impermeable(tmp):
                                         "wall_source": "impermeable"})
 
 
+def dam_over_bump_dynamic(tmp):
+    """The same flow with ``free_surface.pressure: dynamic`` (the surface particles' spacing and
+    the pressure gradient across slab edges)."""
+    return scenes.dam_over_bump(tmp, solver={"ksp_rtol": 1e-13, "ksp_atol": 1e-12},
+                                free_surface={"pressure": "dynamic"})
+
+
 def run(case, comm, steps, check_ownership=False):
     sim = load_case(case, comm=comm)
     n0 = sim.n_particles
@@ -64,7 +71,8 @@ def compare(par, ser):
 @pytest.mark.mpi(nprocs=(2, 3))
 @pytest.mark.parametrize("make, steps", [(cosine_tank, 40), (dam_over_bump, 300),
                                          (dam_over_bump_ops_velocity, 150),
-                                         (dam_over_bump_impermeable, 150)])
+                                         (dam_over_bump_impermeable, 150),
+                                         (dam_over_bump_dynamic, 150)])
 def test_rank_count_invariance(comm, tmp_path_factory, make, steps):
     from mpi4py import MPI
     tmp = comm.bcast(str(tmp_path_factory.mktemp("inv")) if comm.rank == 0 else None)

@@ -32,7 +32,7 @@ from sph2mpi.isph.bed_friction import BED_FRICTION
 from sph2mpi.isph.schemes import MOMENTS, SCHEMES
 from sph2mpi.isph.stabilisation import DS_WALLS, XSPH_CORRECTIONS, XSPH_TARGETS, XSPH_WALLS
 from sph2mpi.scene.layout import ROW_LAYOUTS
-from sph2mpi.scene.waves import WAVES
+from sph2mpi.scene.waves import SOLITARY_THEORIES, WAVES
 
 section = dataclass(frozen=True, config=ConfigDict(extra="forbid", allow_inf_nan=False))
 Real, Int, Bool = StrictFloat, StrictInt, StrictBool          # ints count as reals; bools as neither
@@ -204,6 +204,9 @@ class Wave:
     wavelength: Real | None = key(None, "wavelength [m] of a standing wave (twice the tank length "
                                   "for the first sloshing mode)", gt=0)
     direction: Int = key(1, "1: the wave moves towards +x; -1: towards -x", ge=-1, le=1)
+    theory: one_of(SOLITARY_THEORIES) = key("first_order", title="solitary wave theory", description=(
+        "the solitary wave's shape, celerity and velocity: first order (Boussinesq, the initial condition "
+        "of Synolakis 1987) or third order in H/d (Grimshaw 1971, Fenton 1972; sph2mpi.scene.waves)"))
     rows: one_of(ROW_LAYOUTS) = key("displaced", title="wave row layout", description=(
         "the columns under the wave (sph2mpi.scene.layout): the still particles displaced, rows of dx "
         "filled up to the surface, or the still row count stretched to it"))
@@ -215,6 +218,8 @@ class Wave:
         for name in needed:
             if getattr(self, name) is None:
                 refuse(name, f"required by wave kind {self.kind!r}")
+        if self.kind != "solitary" and self.theory != "first_order":
+            refuse("theory", "only a solitary wave has one", got=self.theory)
         if self.kind != "standing" and self.wavelength is not None:
             refuse("wavelength", "only a standing wave has one", got=self.wavelength)
         if self.kind != "none" and self.direction == 0:
@@ -271,7 +276,9 @@ class FreeSurface:
                              "the scan sees (sph2mpi.isph.free_surface)", ge=0, lt=2)
     pressure: one_of(SURFACE_PRESSURES) = key("zero", title="free-surface pressure", description=(
         "Dirichlet value of the free-surface particles: 0 (the seed's), rho g dx / (2 alpha), or rho g V / "
-        "(2 dx) with V their real volume (sph2mpi.isph.free_surface)"))
+        "(2 dx) with V their real volume, or dynamic: V / (2 s) |grad p| with s their spacing along the "
+        "surface and the previous step's pressure, the pressure at their depth below a surface at p = 0 "
+        "(sph2mpi.isph.free_surface)"))
 
     @model_validator(mode="after")
     def _check(self):

@@ -44,11 +44,12 @@ def shortened_divergence(div_star, div_n, dt, dt_nominal):
 
 
 def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, physics, fs_pressure,
-             gamma, dx, dt, dt_nominal=None):
+             gamma, dx, dt, dt_nominal=None, dynamic=None):
     """The PPE rows of the owned particles (``surface``: :class:`~sph2mpi.isph.free_surface.Surface`
     of the owned rows; ``surface_all``: its surface flags refreshed on the ghosts; ``div``: the
     source divergence, :func:`shortened_divergence` when ``dt`` is shorter than the step the flow
-    sets, ``dt_nominal``, None: ``dt``)."""
+    sets, ``dt_nominal``, None: ``dt``; ``dynamic``: ``(|grad p|, s)`` of the owned rows for
+    ``fs_pressure = "dynamic"``, :func:`~sph2mpi.isph.free_surface.surface_pressure`)."""
     dt_n = dt if dt_nominal is None else dt_nominal
     nl = st.nl
     n = nl.n_owned
@@ -67,7 +68,8 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
                      / dt_n ** 2)[interior]
     z = P.x[:, 1]
     rhs[wall_rows] = (rho * g * (dummies.weights @ z - z[:n]))[wall_rows]
-    if fs_pressure in ("half_cell", "half_particle"):
+    if fs_pressure != "zero":
         top = surface.surface & ~surface.splash
-        rhs[top] = surface_pressure(transform, rho, g, dx, P.x[:n, 0], P.vol[:n], fs_pressure)[top]
+        rhs[top] = surface_pressure(transform, rho, g, dx, P.x[:n, 0], P.vol[:n], fs_pressure,
+                                    dynamic)[top]
     return PPESystem(nl.indptr, nl.indices, data, rhs)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sph2mpi.core.kernels import get_kernel
-from sph2mpi.core.particles import FLUID
+from sph2mpi.core.particles import FLUID, padded
 from sph2mpi.isph import (advection, bed_friction, checks, correction, free_surface, predictor,
                           pressure, schemes, stabilisation)
 from sph2mpi.isph.boundaries import Dummies
@@ -127,9 +127,12 @@ class ISPH:
                 v_n = halo.refresh(walls.source(P.v, v_copy, c.domain.wall_source, T, P.x,
                                                 st.pos, c.domain.x_min, c.domain.x_max))
                 div = pressure.shortened_divergence(div, ops.divergence(v_n), dt, dt_n)
+            fs_p = c.free_surface.pressure
+            dynamic = (self._dynamic_surface(P, st, ops, fs, flags, halo, step_no == 0)
+                       if fs_p == "dynamic" else None)
             system = pressure.assemble(st, ops.lap, walls, fs, flags[:, 0], div, self.n0, P, T,
-                                       c.physics, c.free_surface.pressure, c.stabilisation.gamma,
-                                       self.dx, dt, dt_n)
+                                       c.physics, fs_p, c.stabilisation.gamma, self.dx, dt, dt_n,
+                                       dynamic)
             P.p[:n] = self.solver.solve_local(system, P.p[:n], halo, *made)
             halo.refresh(P.p)
         with phase("correction"):
@@ -176,6 +179,26 @@ class ISPH:
                                            linear)
         P.v[:n] = v_adv if s.xsph.enabled and s.xsph.target == "velocity" else vnew[:n]
         return v_adv
+
+    def _dynamic_surface(self, P, st, ops, fs, flags, halo, first):
+        """``(|grad p|, s)`` of the ``dynamic`` surface pressure
+        (:func:`~sph2mpi.isph.free_surface.surface_pressure`): the previous step's pressure
+        gradient and the spacing along the surface, each averaged along the surface. The first
+        step of a run (``first``; not a restart) has no previous pressure: it takes the
+        hydrostatic ``rho g``, vertical."""
+        top = flags[:, 0] & ~flags[:, 1]
+        if first:
+            n = P.n_owned
+            rho_g = self.case.physics.rho * self.case.physics.gravity
+            grad = np.column_stack((np.zeros(n), np.full(n, -rho_g)))
+        else:
+            grad = ops.pressure_gradient(P.p)
+        spacing = free_surface.spacing_along(st, fs, top, P.x, grad, self.dx)
+        out = []
+        for f in (np.hypot(grad[:, 0], grad[:, 1]), spacing):
+            out.append(free_surface.surface_average(st, ops.interp, halo.refresh(padded(f, P.n)),
+                                                    top))
+        return tuple(out)
 
     def _shift(self, P, fluid, dt, surface, splash, halo):
         """OPS at the advected positions (METHOD.md §7.1): a new neighbour search, concentration
