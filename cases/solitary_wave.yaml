@@ -25,6 +25,11 @@ fluid:
 
 scheme: proposed
 
+free_surface:
+  pressure: dynamic        # p = 0 on the water surface, not at the surface particles' centres half a
+                           # particle below it: their pressure is their depth below the surface times
+                           # |grad p| (sph2mpi.isph.free_surface; docs/waves.md)
+
 stabilisation:             # the wave settings (docs/waves.md): OPS + DS + XSPH as in the still tanks, but
   gamma: 0.01              # XSPH without the wall mirror (a no-slip drag: 40 % of the sloshing amplitude
   ops: {enabled: true}     # lost per period at dx = 1 cm) and without its first-moment term at the

@@ -58,3 +58,19 @@ def test_the_third_order_wave_tends_to_the_first_order_one(eps):
     d_eta = np.max(np.abs(w3.eta(x) - w1.eta(x))) / (eps * D)
     d_u = np.max(np.abs(w3.velocity(x, z)[0] - w1.velocity(x, z)[0])) / w1.celerity / eps
     assert d_eta < 0.25 * eps and d_u < 0.25 * eps, (d_eta, d_u)
+
+
+def test_the_third_order_series_misses_the_flux_at_fourth_order():
+    """Before the column scaling the series' own volume flux misses ``c eta`` by O(eps^4) (third
+    order relative to the wave's eps): a wrong coefficient in ``eta``, ``a``, ``c`` or ``u``
+    leaves an O(eps^2) or O(eps^3) miss, whose ratio between eps = 0.1 and 0.05 is 4 or 8, not 16."""
+    def miss(eps):
+        w = wave(eps)
+        x = np.linspace(1.0, 2.0, 41)
+        eta = w.eta(x)
+        u0, u2, u4 = w._u_series(x)
+        top = 1.0 + eta / D
+        flux = np.sqrt(9.81 * D) * D * top * (u0 + top ** 2 * (u2 / 3 + top ** 2 * u4 / 5))
+        return np.max(np.abs(flux - w.celerity * eta)) / (np.sqrt(9.81 * D) * D)
+    ratio = miss(0.1) / miss(0.05)
+    assert 13.0 < ratio < 19.0, ratio

@@ -62,3 +62,34 @@ def test_the_value_is_the_depth_of_the_particle_below_the_surface(stretch):
     half = surface_pressure(make_transform("identity"), 1000.0, 9.81, DX, pos[rows, 0], np.full(len(rows), DX * DX),
                             "half_particle")
     assert np.allclose(p, half, rtol=1e-12) == (stretch == 1.0)
+
+
+@pytest.mark.parametrize("scheme", ["proposed", "conventional"])
+def test_the_step_reads_the_gradient_of_the_previous_pressure(tmp_path, scheme):
+    """In a still tank whose pressure is a prescribed linear field with a gradient that is not
+    rho g (tilted, 0.58 of it), every surface particle gets |grad p| exactly (the first-order
+    real gradient is exact for it under either scheme) and the lattice spacing along the isobar;
+    the first step of a run takes rho g, vertical."""
+    from sph2mpi.core.particles import FLUID
+    from sph2mpi.isph import free_surface as fsm, schemes
+    from sph2mpi.parallel.slabs import Halo
+    from sph2mpi.simulation import load_case
+    sim = load_case("cases/hydrostatic_tank.yaml", overrides={
+        "scheme": scheme, "resolution": {"dx": 0.02}, "free_surface": {"pressure": "dynamic"},
+        "output": {"directory": str(tmp_path)}})
+    isph, P, T, c = sim._ensure_stepper(), sim.particles, sim.transform, sim.case
+    grad = np.array([0.3, -0.5]) * 1000.0 * 9.81
+    P.p[:] = 2000.0 + P.x @ grad
+    st = schemes.stencil(P, T, isph.kernel, isph.h, c.moments)
+    fluid = P.kind == FLUID
+    fs = fsm.detect(st, fluid, c.free_surface, P.x, T)
+    flags = fs.flags(P.n).astype(bool)
+    ops = schemes.build(c.scheme, st, T, P.x[:P.n_owned, 0], P.x[:P.n_owned, 1], fs.splash)
+    top = fs.surface & ~fs.splash
+    assert top.sum() >= 10
+    # the spacing is along the isobar: the row's dx projected on the tangent normal to grad p
+    tilted = 0.02 * abs(grad[1]) / np.hypot(*grad)
+    for first, expect, spacing in ((False, np.hypot(*grad), tilted), (True, 1000.0 * 9.81, 0.02)):
+        g, s = isph._dynamic_surface(P, st, ops, fs, flags, Halo.serial(P.n_owned), first)
+        np.testing.assert_allclose(g[top], expect, rtol=1e-9)
+        np.testing.assert_allclose(s[top], spacing, rtol=1e-9)

@@ -62,18 +62,16 @@ def test_the_mode_starts_at_its_amplitude():
 
 
 def test_sloshing_keeps_its_period_and_amplitude(tmp_path):
+    """The case's settings (``dynamic``): +0.95 % and 4.9 % lost per period (measured)."""
     err, loss = sloshing(tmp_path, 2)
     assert abs(err) < 0.02, err
     assert -0.02 < loss < 0.06, loss
 
 
-@pytest.mark.parametrize("pressure", ["zero", "dynamic"])
-def test_the_surface_condition_sets_the_depth_of_a_shallow_tank(tmp_path, pressure):
-    """kd = 0.5 at dx = 1 cm (8 rows): ``zero`` +2.5 %, ``dynamic`` -0.2 % (measured)."""
+def test_the_surface_condition_sets_the_depth_of_a_shallow_tank(tmp_path):
+    """kd = 0.5 at dx = 1 cm (8 rows), two periods: ``dynamic`` -0.18 % and 1.3 % lost per period;
+    ``zero`` gives +2.50 % (measured), which the bound refuses."""
     err, loss = sloshing(tmp_path, 2, depth=0.5 * L / np.pi, dx=0.01,
-                         free_surface={"pressure": pressure})
-    if pressure == "dynamic":
-        assert abs(err) < 0.005, err
-    else:
-        assert err > 0.02, err
+                         free_surface={"pressure": "dynamic"})
+    assert abs(err) < 0.005, err
     assert -0.02 < loss < 0.03, loss

@@ -41,8 +41,8 @@ def surface_pressure(transform, rho, gravity, dx, x, vol_hat, mode="half_cell", 
       and ``|grad p| = rho |g - a|`` with ``a`` the water's acceleration there.
       ``delta_i = V_i / (2 s_i)``: half the particle's real volume spread over ``s_i``, its
       spacing along the surface (:func:`spacing_along`, tangent normal to ``grad p``).
-      ``dynamic = (|grad p|, s)``, each averaged along the surface (:func:`surface_average`,
-      the step's ``_dynamic_surface``). The spacing matters: under a wave's crest the water
+      ``dynamic = (|grad p|, s)``, the gradient's components and ``s`` averaged along the
+      surface (:func:`surface_average`, the step's ``_dynamic_surface``). The spacing matters: under a wave's crest the water
       column stretches and the surface particles close up, so the top particle lies deeper
       below the surface than half a cell (a fixed ``delta`` makes sloshing slower,
       docs/waves.md). In still water on a lattice ``p_i`` is ``half_particle``'s value; in free
@@ -148,12 +148,15 @@ def spacing_along(st, surface, on_surface, x, grad_p, dx):
 
 
 def surface_average(st, interp, values, on_surface):
-    """``(n_owned,)`` Shepard average of ``values`` (owned and ghost rows) over each row and its
-    neighbours on the surface (``on_surface``): ``sum_j V_j w_ij f_j / sum_j V_j w_ij``, self
-    included (``interp``: the step's ``V_j w_ij`` without self). It smooths the ``dynamic``
-    spacing along the surface over the kernel's reach (a wave's strain varies over a wavelength,
-    the particles' disorder over a spacing)."""
+    """``(n_owned, ...)`` Shepard average of ``values`` (``(n_total, ...)``, owned and ghost rows)
+    over each row and its neighbours on the surface (``on_surface``):
+    ``sum_j V_j w_ij f_j / sum_j V_j w_ij``, self included (``interp``: the step's ``V_j w_ij``
+    without self). It smooths the ``dynamic`` gradient and spacing along the surface over the
+    kernel's reach (a wave's strain varies over a wavelength, the particles' disorder over a
+    spacing)."""
     n = st.nl.n_owned
-    w_self = st.kernel.w(0.0, st.h) * st.vol[:n]
-    m = np.asarray(on_surface, dtype=float)
+    values = np.asarray(values, dtype=float)
+    shape = (n,) + (1,) * (values.ndim - 1)
+    w_self = (st.kernel.w(0.0, st.h) * st.vol[:n]).reshape(shape)
+    m = np.asarray(on_surface, dtype=float).reshape((-1,) + (1,) * (values.ndim - 1))
     return (w_self * values[:n] + interp @ (m * values)) / (w_self + interp @ m)

@@ -183,22 +183,22 @@ class ISPH:
     def _dynamic_surface(self, P, st, ops, fs, flags, halo, first):
         """``(|grad p|, s)`` of the ``dynamic`` surface pressure
         (:func:`~sph2mpi.isph.free_surface.surface_pressure`): the previous step's pressure
-        gradient and the spacing along the surface, each averaged along the surface. The first
-        step of a run (``first``; not a restart) has no previous pressure: it takes the
+        gradient (first-order real gradient, exact for a linear field under either scheme) and
+        the spacing along the surface, averaged along the surface (the gradient's components,
+        so that noise cancels and does not add). The first step of a run (``first``: the state
+        at step 0, whose pressure the layout leaves at 0; a restart has its frame's) takes the
         hydrostatic ``rho g``, vertical."""
+        n = P.n_owned
         top = flags[:, 0] & ~flags[:, 1]
         if first:
-            n = P.n_owned
             rho_g = self.case.physics.rho * self.case.physics.gravity
             grad = np.column_stack((np.zeros(n), np.full(n, -rho_g)))
         else:
-            grad = ops.pressure_gradient(P.p)
+            grad = ops.real_gradient(P.p)
         spacing = free_surface.spacing_along(st, fs, top, P.x, grad, self.dx)
-        out = []
-        for f in (np.hypot(grad[:, 0], grad[:, 1]), spacing):
-            out.append(free_surface.surface_average(st, ops.interp, halo.refresh(padded(f, P.n)),
-                                                    top))
-        return tuple(out)
+        both = halo.refresh(padded(np.column_stack((grad, spacing)), P.n))
+        mean = free_surface.surface_average(st, ops.interp, both, top)
+        return np.hypot(mean[:, 0], mean[:, 1]), mean[:, 2]
 
     def _shift(self, P, fluid, dt, surface, splash, halo):
         """OPS at the advected positions (METHOD.md §7.1): a new neighbour search, concentration

@@ -28,7 +28,9 @@ H/d = 0.3 the first-order wave is 16 % narrower than this one (``a``): released,
 and settles lower. The series' volume flux misses ``c eta`` by O(eps^4) (2.7 % at H/d = 0.3), so
 each column's ``u`` is scaled to carry ``c eta`` exactly; then ``w = -dQ/dx`` at fixed ``z``, with
 ``Q(x, z)`` the flux between the bed and ``z``, satisfies continuity, the bed's and the moving
-surface's kinematic conditions (``w = (u - c) eta'`` there).
+surface's kinematic conditions (``w = (u - c) eta'`` there). The theory is that of a flat bed;
+over a sloping one ``Z`` and the scaling use the local depth, so ``u`` tends to ``c`` in thin
+columns where the first-order form's ``c eta / (d + eta)`` divides by the depth at ``x0``.
 """
 
 from dataclasses import dataclass
