@@ -203,3 +203,22 @@ def test_a_film_slides_over_a_flat_bed_without_bed_friction(tmp_path, rows):
     assert f.sum() == 30 * rows
     assert np.mean(P.v[f, 0]) >= 0.98, np.mean(P.v[f, 0])
     assert P.x[f, 1].max() <= level + 0.01
+
+
+@pytest.mark.parametrize("mapping", ["uniform", "sigma"])
+def test_the_dynamic_surface_pressure_keeps_a_still_beach_still(tmp_path, mapping):
+    """``free_surface.pressure: dynamic`` (the wave cases') is half_particle's value in still
+    water: the beach stays as still as with it (measured 1e-10 ... 2e-9 sqrt(g d))."""
+    sim = scene("still_beach", tmp_path, MAPS[mapping], BEACH,
+                free_surface={"pressure": "dynamic", "scan": True})
+    v_max, before, after = run_still(sim)
+    assert v_max <= 1e-6 * math.sqrt(G * D), f"max |v| {v_max:.3e} m/s"
+    assert pressure_error(sim, D) <= 1e-6
+    np.testing.assert_allclose(after, before, atol=1e-6, rtol=0)
+
+
+def test_the_dynamic_surface_pressure_keeps_a_one_row_film_still(tmp_path):
+    sim = scene("thin_film", tmp_path, level=0.01, width=0.3,
+                free_surface={"pressure": "dynamic", "scan": True})
+    v_max, _, _ = run_still(sim)
+    assert v_max <= 1e-6 * math.sqrt(G * 0.01), f"max |v| {v_max:.3e} m/s"
