@@ -50,7 +50,8 @@ G = 9.81
 #: the hydrostatic tank's settings (cases/hydrostatic_tank.yaml; OPS + DS + XSPH on the velocity
 #: with the mirror, gamma 0.01, copy walls): the "tank_" variants and the base of the ablations
 TANK = {"stabilisation.xsph.walls": "mirror", "stabilisation.xsph.correction": "none",
-        "domain.wall_source": "copy", "free_surface.pressure": "zero"}
+        "domain.wall_source": "copy", "free_surface.pressure": "zero",
+        "stabilisation.ds.d_ds": 0.8}
 
 #: one-at-a-time changes from the hydrostatic tank's settings (TANK; ablations, dx = 1 cm)
 ABLATIONS = {
@@ -93,7 +94,8 @@ for _eps in (0.005, 0.02, 0.05):   # the wave settings: XSPH without its first-m
 #: the wave settings (issue 22): XSPH without its first-moment term and without the mirror,
 #: impermeable walls in the PPE source (cases/sloshing.yaml, cases/solitary_wave.yaml)
 WAVES = {"stabilisation.xsph.correction": "linear", "stabilisation.xsph.walls": "none",
-         "domain.wall_source": "impermeable", "free_surface.pressure": "zero"}
+         "domain.wall_source": "impermeable", "free_surface.pressure": "zero",
+         "stabilisation.ds.d_ds": 0.8}
 
 
 #: the wave settings with the surface condition on the water surface (``dynamic``,
@@ -135,6 +137,17 @@ def _variants():
         out[f"solitary_third_H{ratio:g}_dx1"] = dict(   # the third-order initial wave
             kind="solitary", dx=0.01, ratio=ratio,
             over={**DYNAMIC, "fluid[0].wave.theory": "third_order"})
+        for ds in (0.6, 0.7):                       # DS closer than the crest's columns
+            out[f"solitary_third_ds{ds:g}_H{ratio:g}_dx1"] = dict(
+                kind="solitary", dx=0.01, ratio=ratio,
+                over={**DYNAMIC, "fluid[0].wave.theory": "third_order",
+                      "stabilisation.ds.d_ds": ds})
+        for rows in ("fill", "still"):              # rows of dx up to the surface / stretched
+            for dx in (0.01, 0.005):
+                out[f"solitary_third_{rows}_H{ratio:g}_dx{dx * 100:g}"] = dict(
+                    kind="solitary", dx=dx, ratio=ratio,
+                    over={**DYNAMIC, "fluid[0].wave.theory": "third_order",
+                          "fluid[0].wave.rows": rows})
     for name, over in WAVE_ABLATIONS.items():
         out[f"waves_{name}_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
                                         over={**WAVES, **over})
@@ -158,6 +171,8 @@ def _variants():
                          ("gamma0", {"stabilisation.gamma": 0.0})):
         out[f"dynamic_{name}_dx2"] = dict(dx=0.02, scheme="proposed", kd=np.pi / 2, a=0.005,
                                           over={**dynamic, **change})
+    out["dynamic_ds0.6_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
+                                    over={**DYNAMIC, "stabilisation.ds.d_ds": 0.6})
     out["waves_xsph_off_dx2"] = dict(dx=0.02, scheme="proposed", kd=np.pi / 2, a=0.005,
                                      over={**WAVES, "stabilisation.xsph.enabled": False})
     out["dynamic_dt_half_dx1"] = dict(dx=0.01, scheme="proposed", kd=np.pi / 2, a=0.005,
@@ -244,6 +259,7 @@ def solitary(name, v, runs_dir):
     end = 30.0 * d / c
     sim = _load("solitary_wave.yaml", name, {"resolution.dx": dx, "fluid[0].wave.height": H,
                                              "domain.z_top": d + H + 0.07, "time.end": end,
+                                             "fluid[0].wave.theory": "first_order",
                                              **v["over"]}, runs_dir)
     n_fluid = int(np.count_nonzero(sim.particles.kind == FLUID))
     t_s, crest_h, crest_x, tops = [], [], [], []

@@ -4,7 +4,7 @@
 # nu = 1e-6 m^2/s damps it by 0.32 % per period in laminar Stokes layers (bench/waves.py), so what
 # the run loses beyond that is numerical. bench/waves.py measures the period and the amplitude lost
 # per period from the fluid's centre of mass (mode 1 only: x_cm - L/2 = -2 L eta_1 / (pi^2 d)).
-# Measured at dx = 1 cm (docs/waves.md): period +0.64 %, 0.7 % of the amplitude lost per period.
+# Measured at dx = 1 cm (docs/waves.md): period +0.42 %, 1.8 % of the amplitude lost per period.
 # Keys not set here take the default case's values (python -m sph2mpi --print-default-case).
 name: sloshing
 
@@ -36,7 +36,9 @@ free_surface:
 stabilisation:             # the wave settings (docs/waves.md): OPS + DS + XSPH as in the still tanks, but
   gamma: 0.01              # XSPH without the wall mirror (a no-slip drag: 40 % of the sloshing amplitude
   ops: {enabled: true}     # lost per period at dx = 1 cm) and without its first-moment term at the
-  ds: {enabled: true}      # surface (correction: linear), and impermeable walls in the PPE source
+  ds: {enabled: true, d_ds: 0.7}   # surface (correction: linear), and impermeable walls in the PPE
+                           # source; DS at 0.7 dx lets a large wave's crest columns close up (0.77 dx
+                           # at H/d = 0.3); it never acts in this tank (the same run at 0.6 and 0.8)
   xsph: {enabled: true, walls: none, correction: linear}
 
 time:

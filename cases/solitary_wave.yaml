@@ -1,8 +1,8 @@
 # A solitary wave on constant depth (issue 22): H/d = 0.1 on d = 10 cm, crest at x = 1.5 m, moving
-# towards +x down a 6 m tank; by t = 2.9 s it has travelled 30 depths. Theory (first-order
-# Boussinesq, the initial condition, sph2mpi.scene.waves): celerity sqrt(g (d + H)) = 1.039 m/s and
+# towards +x down a 6 m tank; by t = 2.9 s it has travelled 30 depths. Theory (third order in H/d,
+# Grimshaw 1971 / Fenton 1972, the initial condition, sph2mpi.scene.waves): celerity 1.039 m/s and
 # a wave of permanent form. bench/waves.py measures the crest height and celerity along the way
-# (the crest of the column tops, + dx/2).
+# (the water depth a volume gauge reads at the crest); --set fluid[0].wave.height=0.03 runs H/d = 0.3.
 # Keys not set here take the default case's values (python -m sph2mpi --print-default-case).
 name: solitary_wave
 
@@ -21,7 +21,8 @@ transform:
 fluid:
   - x: [0.0, 6.0]
     level: 0.1             # still-water depth d [m]
-    wave: {kind: solitary, height: 0.01, x0: 1.5}   # crest height H [m] above the level, crest x [m]
+    wave: {kind: solitary, height: 0.01, x0: 1.5,   # crest height H [m] above the level, crest x [m]
+           theory: third_order}                   # Grimshaw / Fenton (sph2mpi.scene.waves)
 
 scheme: proposed
 
@@ -33,7 +34,9 @@ free_surface:
 stabilisation:             # the wave settings (docs/waves.md): OPS + DS + XSPH as in the still tanks, but
   gamma: 0.01              # XSPH without the wall mirror (a no-slip drag: 40 % of the sloshing amplitude
   ops: {enabled: true}     # lost per period at dx = 1 cm) and without its first-moment term at the
-  ds: {enabled: true}      # surface (correction: linear), and impermeable walls in the PPE source
+  ds: {enabled: true, d_ds: 0.7}   # surface (correction: linear), and impermeable walls in the PPE
+                           # source; DS at 0.7 dx: under a crest of H/d = 0.3 the columns close up to
+                           # 0.77 dx and DS at 0.8 dx pushed them apart (15 % of the height lost in 3 d)
   xsph: {enabled: true, walls: none, correction: linear}
 
 time:
