@@ -112,9 +112,11 @@ class SolitaryWave:
     @property
     def k(self):
         """Wave number ``k = sqrt(3 H / (4 d^3))`` (first order), ``a / d`` (third order)."""
+        if not self._third:
+            return float(np.sqrt(3.0 * self.H / (4.0 * self.d ** 3)))
         eps = self.H / self.d
-        factor = 1.0 - 5.0 / 8.0 * eps + 71.0 / 128.0 * eps ** 2 if self._third else 1.0
-        return float(np.sqrt(0.75 * eps) * factor / self.d)
+        return float(np.sqrt(0.75 * eps) * (1.0 - 5.0 / 8.0 * eps + 71.0 / 128.0 * eps ** 2)
+                     / self.d)
 
     @property
     def celerity(self):
@@ -129,9 +131,9 @@ class SolitaryWave:
     def eta(self, x):
         """Surface elevation above the still level (module docstring)."""
         arg = self.k * (np.asarray(x, dtype=float) - self.x0)
-        s2 = 1.0 / np.cosh(arg) ** 2
         if not self._third:
-            return self.H * s2
+            return self.H / np.cosh(arg) ** 2
+        s2 = 1.0 / np.cosh(arg) ** 2
         eps, t2 = self.H / self.d, np.tanh(arg) ** 2
         return self.d * (eps * s2 - 0.75 * eps ** 2 * s2 * t2
                          + eps ** 3 * (5.0 / 8.0 * s2 * t2 - 101.0 / 80.0 * s2 ** 2 * t2))
