@@ -36,17 +36,17 @@ def surface_pressure(transform, rho, gravity, dx, x, vol_hat, mode="half_cell", 
       surface particle that moved to where alpha differs keeps the value of its original cell.
     * ``dynamic``: ``p_i = delta_i |grad p_i|``, the pressure at the particle's depth
       ``delta_i`` below a water surface that carries ``p = 0``, to first order in ``delta``.
-      ``grad p`` is the previous step's pressure gradient at the particle (the scheme's operator
-      at the step's positions); the surface is an isobar, so its normal is that of ``grad p``,
-      and ``|grad p| = rho |g - a|`` with ``a`` the water's acceleration there.
+      ``grad p`` is the previous step's first-order real gradient at the particle (exact for a
+      linear field under either scheme); the surface is an isobar, so its normal is that of
+      ``grad p``, and ``|grad p| = rho |g - a|`` with ``a`` the water's acceleration there.
       ``delta_i = V_i / (2 s_i)``: half the particle's real volume spread over ``s_i``, its
       spacing along the surface (:func:`spacing_along`, tangent normal to ``grad p``).
       ``dynamic = (|grad p|, s)``, the gradient's components and ``s`` averaged along the
-      surface (:func:`surface_average`, the step's ``_dynamic_surface``). The spacing matters: under a wave's crest the water
-      column stretches and the surface particles close up, so the top particle lies deeper
-      below the surface than half a cell (a fixed ``delta`` makes sloshing slower,
-      docs/waves.md). In still water on a lattice ``p_i`` is ``half_particle``'s value; in free
-      fall it is 0.
+      surface (:func:`surface_average`, the step's ``_dynamic_surface``). The spacing matters:
+      under a wave's crest the water column stretches and the surface particles close up, so
+      the top particle lies deeper below the surface than half a cell (a fixed ``delta`` makes
+      sloshing slower, docs/waves.md). In still water on a lattice ``p_i`` is
+      ``half_particle``'s value; in free fall it is 0.
 
     With ``p = 0`` (``zero``, the seed's condition) the pressure surface sits that depth below the
     water surface; under an x-dependent alpha (sigma, METHOD.md §8) the depth varies along x, the
