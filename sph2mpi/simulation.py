@@ -242,7 +242,10 @@ class Simulation:
 
     def _sort_owned(self):
         """Order the owned particles by global id (at every frame): a restart from that frame
-        deals them out in this order, so the two runs sum in the same order from there on."""
+        deals them out in this order, so the two runs sum in the same order from there on; and
+        both build a new PPE preconditioner at their next step (a restart starts with one)."""
+        if self.stepper is not None:
+            self.stepper.solver.invalidate()
         P = self.particles
         order = np.argsort(P.gid[:P.n_owned], kind="stable")
         if np.all(order[1:] > order[:-1]):

@@ -60,3 +60,60 @@ def test_bad_input_messages():
         build_neighbors(np.zeros((4, 2)), 1.0, method="octree")
     with pytest.raises(ValueError, match=r"shape \(N, 2\)"):
         build_neighbors(np.zeros((3, 3)), 1.0)
+
+
+def _same(a, b):
+    return (a.n_owned == b.n_owned and a.n_total == b.n_total and a.radius == b.radius
+            and np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
+            and np.array_equal(a.diag, b.diag))
+
+
+def test_verlet_search_equals_a_new_search():
+    """VerletSearch gives exactly build_neighbors' list: while every particle moved less than
+    half the skin it filters its candidates (reuse), beyond that, with other ids or another
+    row count it searches again; a jittered lattice with ghosts, moved in small steps, with
+    pairs brought right up to the radius."""
+    from sph2mpi.core.neighbours import VerletSearch
+    rng = np.random.default_rng(11)
+    dx, radius, skin = 0.01, 0.03, 0.005
+    g = np.arange(30) * dx
+    X, Z = np.meshgrid(g, g)
+    pos = np.column_stack((X.ravel(), Z.ravel())) + rng.uniform(-0.2, 0.2, (900, 2)) * dx
+    ids = np.arange(900)
+    n_owned = 700
+    search = VerletSearch(radius, skin)
+    moved = pos.copy()
+    kinds = []
+    for step in range(12):
+        nl = search.find(moved, ids, n_owned)
+        assert _same(nl, build_neighbors(moved, radius, n_owned))
+        kinds.append((search.searches, search.reuses))
+        moved = moved + rng.uniform(-1, 1, moved.shape) * 0.1 * skin     # <= 0.14 skin per call
+    assert search.reuses >= 6 and search.searches >= 2     # both paths ran
+    # a pair exactly at the radius, and one just inside: the strict test of the search
+    tie = moved.copy()
+    tie[1] = tie[0] + [radius, 0.0]
+    tie[2] = tie[0] + [0.0, radius * (1 - 1e-12)]
+    search = VerletSearch(radius, skin)
+    search.find(tie + [[0.3 * skin, 0.0]], ids, n_owned)
+    before = search.searches
+    nl = search.find(tie, ids, n_owned)
+    assert search.searches == before and _same(nl, build_neighbors(tie, radius, n_owned))
+    # other ids (migration), another owned count, a jump beyond half the skin: a new search
+    for other_ids, owned, shift in ((ids[::-1].copy(), n_owned, 0.0), (ids, 650, 0.0),
+                                    (ids, n_owned, 0.51 * skin)):
+        s0 = search.searches
+        p = tie.copy()
+        p[5, 0] += shift
+        nl = search.find(p, other_ids, owned)
+        assert search.searches == s0 + 1 and _same(nl, build_neighbors(p, radius, owned))
+
+
+def test_verlet_search_reports_non_finite_positions():
+    from sph2mpi.core.neighbours import VerletSearch
+    pos = np.random.default_rng(2).uniform(0, 0.1, (50, 2))
+    search = VerletSearch(0.03, 0.005)
+    search.find(pos, np.arange(50))
+    pos[7, 1] = np.nan
+    with pytest.raises(ValueError, match="non-finite position at particle 7"):
+        search.find(pos, np.arange(50))

@@ -110,3 +110,31 @@ def test_conventional_laplacian_does_not_converge_through_a_transform():
         inner = interior(pos, 0.0, np.array([0.5, nz * dx]), st.kernel.support_radius(st.h))
         out.append(np.sqrt(np.sum((L - lap)[inner] ** 2) / np.sum(lap[inner] ** 2)))
     assert out[0] > 0.5 and out[1] > out[0]
+
+
+def test_chain_rule_loop_matches_numpy():
+    """schemes.chain_rule (the compiled eqs. 18-21 weights) equals the numpy expressions of the
+    row-wise chain rule to round-off, on a jittered lattice under the sigma transform."""
+    from sph2mpi.isph.schemes import chain_rule
+    T = TRANSFORMS["sigma"][0]
+    pos, vol = jittered_lattice(40, 20, 0.0125, jitter=0.25, seed=3)
+    st = stencil(pos, vol, 0.0125)
+    g1 = op.gradient1(st)
+    h2 = op.sph2(st, g1)
+    x, z = pos[:, 0], T.to_real(pos[:, 0], pos[:, 1])
+    alpha, s, c0 = (np.broadcast_to(a, x.shape).astype(float)
+                    for a in (T.alpha(x), T.s(x, z), T.c0(x, z)))
+    out = [np.empty(st.nl.nnz) for _ in range(3)]
+    chain_rule(st.nl.indptr, h2.xx.data, h2.zz.data, h2.xz.data, g1.x.data, g1.z.data, alpha, s,
+               c0, *out)
+    row = np.repeat(np.arange(st.nl.n_owned), np.diff(st.nl.indptr))
+    lap = (h2.xx.data + (alpha ** 2 + s ** 2)[row] * h2.zz.data + 2 * s[row] * h2.xz.data
+           + c0[row] * g1.z.data)
+    scale = np.abs(lap).max()
+    assert np.abs(s).max() > 0.01 and np.abs(c0).max() > 0       # the transform's terms act
+    np.testing.assert_allclose(out[0], lap, rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(out[1], g1.x.data + s[row] * g1.z.data, rtol=0,
+                               atol=1e-13 * np.abs(g1.x.data).max())
+    np.testing.assert_allclose(out[2], alpha[row] * g1.z.data, rtol=0,
+                               atol=1e-13 * np.abs(g1.z.data).max())
+    assert np.array_equal(st.nl.rows, row)

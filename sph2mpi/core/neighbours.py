@@ -21,6 +21,7 @@ Neither has an interpreted loop over particles or pairs.
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -56,9 +57,15 @@ class NeighborList:
         """Number of neighbours of each owned particle, self excluded."""
         return np.diff(self.indptr) - 1
 
+    @cached_property
+    def rows(self):
+        """``(nnz,)`` row (owned particle) of every entry: the CSR ``indptr`` expanded, made once
+        per list (row-wise weights such as ``alpha_i`` broadcast to the entries with it)."""
+        return np.repeat(np.arange(self.n_owned, dtype=np.int32), np.diff(self.indptr))
+
     def pairs(self):
         """``(i, j)`` arrays of all neighbour pairs (row i owned, j != i), for numpy reference code."""
-        rows = np.repeat(np.arange(self.n_owned), np.diff(self.indptr))
+        rows = self.rows.astype(np.int64)
         cols = self.indices.astype(np.int64)
         keep = rows != cols
         return rows[keep], cols[keep]
@@ -108,9 +115,88 @@ def build_neighbors(points, radius, n_owned=None, method="cells"):
     return NeighborList(n_owned, n_total, radius, indptr, indices, diag)
 
 
+class VerletSearch:
+    """Neighbour lists filtered from a list of candidates within ``radius + skin`` (Verlet 1967),
+    searched again only when a particle moved more than ``skin / 2`` since, or the rows changed.
+
+    A pair within ``radius`` now was within ``radius + skin`` when the candidates were found, as
+    neither particle moved more than ``skin / 2``: the filtered list is exactly the list a new
+    search gives (same pairs, same sorted columns; tests/test_neighbors.py). The rows are known
+    to be the same particles when their ``ids`` (global ids, owned then ghosts) are the same
+    array. ``searches`` and ``reuses`` count what :meth:`find` did.
+    """
+
+    def __init__(self, radius, skin):
+        if not radius > 0 or not skin >= 0:
+            raise ValueError(f"radius must be > 0 and skin >= 0, got {radius} and {skin}")
+        self.radius, self.skin = float(radius), float(skin)
+        self.searches = self.reuses = 0
+        self._cand = self._ref = self._ids = None
+
+    def find(self, points, ids, n_owned=None):
+        """The :class:`NeighborList` of ``points`` within ``radius`` (as :func:`build_neighbors`)."""
+        pts = np.ascontiguousarray(points, dtype=float)
+        n_owned = pts.shape[0] if n_owned is None else int(n_owned)
+        if not self._reusable(pts, ids, n_owned):
+            self._cand = build_neighbors(pts, self.radius + self.skin, n_owned)
+            self._ref, self._ids = pts.copy(), np.array(ids, copy=True)
+            self.searches += 1
+        else:
+            self.reuses += 1
+        c = self._cand
+        indptr, indices, diag = _within(c.indptr, c.indices, pts, self.radius * self.radius)
+        return NeighborList(n_owned, pts.shape[0], self.radius, indptr, indices, diag)
+
+    def _reusable(self, pts, ids, n_owned):
+        c = self._cand
+        if c is None or c.n_owned != n_owned or self._ref.shape != pts.shape or \
+                not np.array_equal(self._ids, ids):
+            return False
+        moved = _max_displacement2(pts, self._ref)
+        # strictly inside half the skin, with a margin for the rounding of the distances
+        return moved <= (0.5 * self.skin) ** 2 * (1.0 - 1e-9)
+
+
+@njit(cache=True)
+def _max_displacement2(pts, ref):
+    m = 0.0
+    for k in range(pts.shape[0]):
+        d = (pts[k, 0] - ref[k, 0]) ** 2 + (pts[k, 1] - ref[k, 1]) ** 2
+        if d != d:                # non-finite positions: search again (which reports them)
+            return np.inf
+        m = max(m, d)
+    return m
+
+
+@njit(cache=True)
+def _within(indptr_c, indices_c, pts, r2):
+    """The candidates' entries with ``|r_ij|^2 < r2`` (the search's own test), rows kept sorted,
+    and the position of each row's self entry."""
+    n_owned = indptr_c.shape[0] - 1
+    indptr = np.zeros(n_owned + 1, dtype=np.int32)
+    indices = np.empty(indices_c.shape[0], dtype=np.int32)
+    diag = np.empty(n_owned, dtype=np.int64)
+    p = 0
+    for i in range(n_owned):
+        xi = pts[i, 0]
+        zi = pts[i, 1]
+        for q in range(indptr_c[i], indptr_c[i + 1]):
+            j = indices_c[q]
+            dx = pts[j, 0] - xi
+            dz = pts[j, 1] - zi
+            if dx * dx + dz * dz < r2:
+                if j == i:
+                    diag[i] = p
+                indices[p] = j
+                p += 1
+        indptr[i + 1] = p
+    return indptr, indices[:p].copy(), diag
+
+
 @njit(cache=True)
 def _cell_search(pts, n_owned, r):
-    """Cell-list search: sorted-by-cell particle order, then a 3x3-cell scan per owned row."""
+    """Cell-list search: sorted-by-cell particle order, then one 3x3-cell scan per owned row
+    into a buffer grown as needed (a row never holds more than its nine cells' particles)."""
     n = pts.shape[0]
     xmin = pts[:, 0].min()
     zmin = pts[:, 1].min()
@@ -132,33 +218,33 @@ def _cell_search(pts, n_owned, r):
         fill[c] += 1
     r2 = r * r
     indptr = np.zeros(n_owned + 1, dtype=np.int32)
-    indices = np.empty(0, dtype=np.int32)
-    for sweep in range(2):                       # 0: count, 1: fill
-        if sweep == 1:
-            for i in range(n_owned):
-                indptr[i + 1] += indptr[i]
-            indices = np.empty(indptr[n_owned], dtype=np.int32)
-        for i in range(n_owned):
-            cx = cell[i] // ncz
-            cz = cell[i] % ncz
-            xi = pts[i, 0]
-            zi = pts[i, 1]
-            p = indptr[i]
-            cnt = 0
-            for ax in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                for az in range(max(cz - 1, 0), min(cz + 2, ncz)):
-                    c = ax * ncz + az
-                    for q in range(start[c], start[c + 1]):
-                        j = order[q]
-                        dx = pts[j, 0] - xi
-                        dz = pts[j, 1] - zi
-                        if dx * dx + dz * dz < r2:
-                            if sweep == 1:
-                                indices[p + cnt] = j
-                            cnt += 1
-            if sweep == 0:
-                indptr[i + 1] = cnt
-    return indptr, indices
+    # a disc of radius r covers pi/9 of its 3x3 cells of side r: start there, grow when short
+    indices = np.empty(n_owned * 8 + 64, dtype=np.int32)
+    p = 0
+    for i in range(n_owned):
+        cx = cell[i] // ncz
+        cz = cell[i] % ncz
+        x0, x1 = max(cx - 1, 0), min(cx + 2, ncx)
+        z0, z1 = max(cz - 1, 0), min(cz + 2, ncz)
+        bound = 0
+        for ax in range(x0, x1):
+            bound += start[ax * ncz + z1] - start[ax * ncz + z0]
+        if p + bound > indices.shape[0]:
+            grown = np.empty(max(int(1.5 * indices.shape[0]), p + bound), dtype=np.int32)
+            grown[:p] = indices[:p]
+            indices = grown
+        xi = pts[i, 0]
+        zi = pts[i, 1]
+        for ax in range(x0, x1):
+            for q in range(start[ax * ncz + z0], start[ax * ncz + z1]):
+                j = order[q]
+                dx = pts[j, 0] - xi
+                dz = pts[j, 1] - zi
+                if dx * dx + dz * dz < r2:
+                    indices[p] = j
+                    p += 1
+        indptr[i + 1] = p
+    return indptr, indices[:p].copy()
 
 
 @njit(cache=True)

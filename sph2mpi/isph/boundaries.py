@@ -33,8 +33,7 @@ def shepard(interp, fluid_cols, wall_rows):
     m = sp.csr_matrix((data, interp.indices, interp.indptr), shape=interp.shape)
     rowsum = np.asarray(m.sum(axis=1)).ravel()
     scale = np.where(wall_rows & (rowsum > 0), 1.0 / np.where(rowsum > 0, rowsum, 1.0), 0.0)
-    row = np.repeat(np.arange(interp.shape[0]), np.diff(interp.indptr))
-    m.data = data * scale[row]
+    m.data = data * np.repeat(scale, np.diff(interp.indptr))
     return m
 
 

@@ -55,7 +55,7 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
     n = nl.n_owned
     fo = dummies.fluid[:n]
     rho, g = physics.rho, physics.gravity
-    row = np.repeat(np.arange(n), np.diff(nl.indptr))
+    row = nl.rows
     interior = fo & ~surface.surface
     wall_rows = dummies.fluid_rows()
     data = np.where(interior[row], lap.data, 0.0)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 from sph2mpi.core import operators as op
 from sph2mpi.core.neighbours import build_neighbors
@@ -42,13 +43,16 @@ def analysis_positions(P, transform):
     return np.column_stack((x, transform.to_analysis(x, z)))
 
 
-def stencil(P, transform, kernel, h, moments="analysis"):
+def stencil(P, transform, kernel, h, moments="analysis", search=None):
     """The step's stencil (METHOD.md §4.2): neighbours within the support in analysis space, and,
     with ``moments: real``, the Taylor moments of the corrected operators taken from the real
-    positions mapped by the transform at each row (:class:`~sph2mpi.core.operators.Stencil`)."""
+    positions mapped by the transform at each row (:class:`~sph2mpi.core.operators.Stencil`).
+    ``search``: a :class:`~sph2mpi.core.neighbours.VerletSearch` of the support radius that
+    keeps its candidates from call to call (the same list, found faster); None: a new search."""
     n = P.n_owned
     pos_hat = analysis_positions(P, transform)
-    nl = build_neighbors(pos_hat, kernel.support_radius(h), n_owned=n)
+    nl = (build_neighbors(pos_hat, kernel.support_radius(h), n_owned=n) if search is None
+          else search.find(pos_hat, P.gid, n))
     if moments != "real":
         return op.Stencil(nl, pos_hat, P.vol, kernel, h)
     xo, zo = P.x[:n, 0], P.x[:n, 1]
@@ -118,16 +122,33 @@ def build(scheme, st, transform, x, z, splash=None):
     if st.real_moments and press is g1:
         # proposed: SPH(2) rows already hold the map's curvature; E&R fallback rows do not
         c0 = np.where(hess.fallback, c0, 0.0)
-    row = np.repeat(np.arange(st.nl.n_owned), np.diff(st.nl.indptr))
-    lap = st.csr(hess.xx.data + (alpha * alpha + s * s)[row] * hess.zz.data
-                 + (2.0 * s)[row] * hess.xz.data + c0[row] * g1.z.data)
-    sr, ar = s[row], alpha[row]
-    dx = st.csr(g1.x.data + sr * g1.z.data)
-    dz = st.csr(ar * g1.z.data)
+    lap, dx, dz = (np.empty(st.nl.nnz) for _ in range(3))
+    chain_rule(st.nl.indptr, hess.xx.data, hess.zz.data, hess.xz.data, g1.x.data, g1.z.data,
+               _row_values(alpha), _row_values(s), _row_values(c0), lap, dx, dz)
+    lap, dx, dz = st.csr(lap), st.csr(dx), st.csr(dz)
     if press is g1:
         gx, gz = dx, dz
     else:
-        gx = st.csr(press.x.data + sr * press.z.data)
-        gz = st.csr(ar * press.z.data)
+        row = st.nl.rows
+        gx = st.csr(press.x.data + s[row] * press.z.data)
+        gz = st.csr(alpha[row] * press.z.data)
     return StepOperators(lap, gx, gz, dx, dz, op.interpolation(st, include_self=False), g1, hess,
                          s, alpha)
+
+
+def _row_values(a):
+    return np.ascontiguousarray(a, dtype=float)
+
+
+@njit(cache=True)
+def chain_rule(indptr, hxx, hzz, hxz, g1x, g1z, alpha, s, c0, lap, dx, dz):
+    """Real-space weights from the analysis ones, row by row (eqs. 18-21, module docstring):
+    ``lap = xx + (alpha^2 + s^2) zz + 2 s xz + c0 g1z``, ``dx = g1x + s g1z``, ``dz = alpha g1z``
+    (one pass, no temporaries; tests/test_schemes.py checks it against the numpy expressions)."""
+    for i in range(indptr.shape[0] - 1):
+        a, si, ci = alpha[i], s[i], c0[i]
+        t = a * a + si * si
+        for p in range(indptr[i], indptr[i + 1]):
+            lap[p] = hxx[p] + t * hzz[p] + 2.0 * si * hxz[p] + ci * g1z[p]
+            dx[p] = g1x[p] + si * g1z[p]
+            dz[p] = a * g1z[p]

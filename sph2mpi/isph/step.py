@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sph2mpi.core.kernels import get_kernel
+from sph2mpi.core.neighbours import VerletSearch
 from sph2mpi.core.particles import FLUID, padded
 from sph2mpi.isph import (advection, bed_friction, checks, correction, free_surface, predictor,
                           pressure, schemes, stabilisation)
@@ -38,6 +39,9 @@ from sph2mpi.parallel.profiling import phase
 from sph2mpi.parallel.slabs import Halo
 
 __all__ = ["ISPH", "StepInfo", "UnstableRun", "reference_density"]
+
+#: the neighbour candidates' skin in units of dx (:class:`~sph2mpi.core.neighbours.VerletSearch`)
+SKIN = 0.5
 
 
 @dataclass
@@ -78,6 +82,8 @@ class ISPH:
         self.dx, self.h = res.dx, res.smoothing_length
         self.n0 = reference_density(self.kernel, self.dx, self.h)
         self.escape = res.n_wall_layers * self.dx    # beyond it a fluid particle left the scene
+        # neighbours: one candidate list serves the step, OPS and often the next step
+        self.search = VerletSearch(self.kernel.support_radius(self.h), SKIN * self.dx)
         self.last_surface = None
 
     def time_step(self, P, reduce_min=None):
@@ -99,7 +105,7 @@ class ISPH:
         fo = fluid[:n]
         made = (step_no + 1, t + dt)
         with phase("neighbours"):
-            st = schemes.stencil(P, T, self.kernel, self.h, c.moments)
+            st = schemes.stencil(P, T, self.kernel, self.h, c.moments, self.search)
         with phase("free surface"):
             fs = free_surface.detect(st, fluid, c.free_surface, P.x, T)
             flags = halo.refresh(fs.flags(P.n)).astype(bool)      # [surface, splash] on ghosts
@@ -205,7 +211,7 @@ class ISPH:
         and normals refreshed on the ghosts, the shift, optionally the velocity carried along."""
         c, T, n = self.case, self.transform, P.n_owned
         halo.refresh(P.x)                      # the owners moved the ghosts too
-        ops = Shifting(schemes.stencil(P, T, self.kernel, self.h))
+        ops = Shifting(schemes.stencil(P, T, self.kernel, self.h, search=self.search))
         conc = halo.refresh(ops.concentration())
         normal = halo.refresh(ops.normals(conc))
         uh, wh = T.velocity_to_analysis(P.x[:n, 0], P.x[:n, 1], P.v[:n, 0], P.v[:n, 1])

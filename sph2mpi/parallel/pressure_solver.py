@@ -5,8 +5,8 @@ command line can initialise it first with its own options (``petsc4py.init(argv)
 ``__main__``); nothing here runs at import.
 
 * The global matrix is a PETSc AIJ made in one call from the local CSR rows
-  (``Mat.createAIJ(csr=...)``: exact preallocation from the row pointer), columns as global row
-  ids; the right-hand side and solution are PETSc Vecs.
+  (``Mat.createAIJWithArrays``: on one rank the arrays themselves, on several a copy), columns
+  as global row ids, sorted within each row; the right-hand side and solution are PETSc Vecs.
 * One KSP for the whole run, options prefix ``ppe_``: defaults come from the case's ``solver:``
   block and are written into the options database only where the command line did not set the
   same option, then ``setFromOptions`` runs once, so ``-ppe_ksp_type bcgs`` or
@@ -138,15 +138,39 @@ class PressureSolver:
         self.residual = 0.0
         self.total_iterations = 0
         self.solves = 0
+        self.rebuilds = 0              # solves that built the preconditioner
+        self._since_rebuild = None     # solves since then (None: the next one builds it)
+        self._built_iterations = 0
 
     def _set_from_options(self):
         """Options database -> KSP; the previous pressure is the initial guess, except for
         ``-ppe_ksp_type preonly`` (a direct solve, e.g. with ``-ppe_pc_type lu``), which PETSc
-        refuses to start from a non-zero guess."""
+        refuses to start from a non-zero guess. Reads this module's own options (``REBUILD``)."""
         self.ksp.setInitialGuessNonzero(True)
         self.ksp.setFromOptions()
         if self.ksp.getType() == "preonly":
             self.ksp.setInitialGuessNonzero(False)
+        self.rebuild_every = _own_option(self.ksp.getOptionsPrefix(), "pc_rebuild_every", int, 1)
+        self.rebuild_growth = _own_option(self.ksp.getOptionsPrefix(), "pc_rebuild_growth",
+                                          float, 0.0)
+
+    def invalidate(self):
+        """Make the next solve rebuild the preconditioner (the particles were reordered, or a
+        frame was written: a restart from it starts with a new one, and so does this run)."""
+        self._since_rebuild = None
+
+    def _reuse(self):
+        """Keep the preconditioner of an earlier step for this solve (``-ppe_pc_rebuild_every``
+        k > 1): not when k steps have passed since it was built, when the last solve took more
+        than ``-ppe_pc_rebuild_growth`` times the iterations of the solve that built it, after
+        :meth:`invalidate`, or on the first solve. A decision of the step count and iteration
+        counts only, which are the same on every rank."""
+        since = self._since_rebuild
+        if since is None or since >= self.rebuild_every:
+            return False
+        grown = self.rebuild_growth > 0 and self.iterations > self.rebuild_growth * max(
+            self._built_iterations, 1)
+        return not grown
 
     @property
     def ksp_type(self):
@@ -180,11 +204,14 @@ class PressureSolver:
         n = len(rhs)
         N = n if n_global is None else int(n_global)
         with phase("assembly"):
-            A = PETSc.Mat().createAIJ(size=((n, N), (n, N)),
-                                      csr=(np.asarray(indptr, dtype=PETSc.IntType),
-                                           np.asarray(columns, dtype=PETSc.IntType),
-                                           np.asarray(data, dtype=PETSc.ScalarType)),
-                                      comm=self.comm)
+            # MatCreate{Seq,MPI}AIJWithArrays: one rank's matrix wraps the arrays (no copy: they
+            # are kept until the next solve, as the KSP holds the matrix until then); ten times
+            # faster than createAIJ(csr=...), which inserts row by row (docs/performance.md)
+            self._csr = (np.ascontiguousarray(indptr, dtype=PETSc.IntType),
+                         np.ascontiguousarray(columns, dtype=PETSc.IntType),
+                         np.ascontiguousarray(data, dtype=PETSc.ScalarType))
+            A = PETSc.Mat().createAIJWithArrays(size=((n, N), (n, N)), csr=self._csr,
+                                                comm=self.comm)
             A.assemble()
             b = A.createVecLeft()
             x = A.createVecRight()
@@ -197,6 +224,9 @@ class PressureSolver:
             if self._sizes_changed(n):
                 self.ksp.reset()
                 self._set_from_options()
+                self.invalidate()
+            reuse = self._reuse()
+            self.ksp.getPC().setReusePreconditioner(reuse)
             self.ksp.setOperators(A)
             with phase("KSP setup"):
                 self.ksp.setUp()
@@ -204,6 +234,10 @@ class PressureSolver:
                 self.ksp.solve(b, x)
             reason = self.ksp.getConvergedReason()
             self.iterations = self.ksp.getIterationNumber()
+            self.rebuilds += not reuse
+            self._since_rebuild = self._since_rebuild + 1 if reuse else 1
+            if not reuse:
+                self._built_iterations = self.iterations
             self.residual = self.ksp.getResidualNorm()
             self.total_iterations += self.iterations
             self.solves += 1
@@ -231,6 +265,23 @@ class PressureSolver:
 
     def destroy(self):
         self.ksp.destroy()
+
+
+def _own_option(prefix, name, kind, default):
+    """An option of this module in the PETSc database (``-ppe_pc_rebuild_every``, ...; read, so
+    not reported as unused), as ``kind``; raises :class:`SolverOptionsError` naming it."""
+    opts = petsc().Options(prefix)
+    if not opts.hasName(name):
+        return default
+    text = opts.getString(name, "")
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not value >= (1 if kind is int else 0):
+        allowed = "an integer >= 1" if kind is int else "a number >= 0"
+        raise SolverOptionsError(f"solver: -{prefix}{name} must be {allowed} (got {text!r})")
+    return value
 
 
 def claim_options(names):
