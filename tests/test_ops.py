@@ -1,6 +1,7 @@
 """OPS's velocity correction (METHOD.md §7.1, last line): ``v += (dr . grad) v`` carries the
 velocity to the shifted position exactly for linear fields; it leaves still water still (to
-1e-10 m/s) and changes a flowing one."""
+1e-10 m/s) and changes a flowing one. The concentration and normals OPS computes row by row
+equal the matrix operators'."""
 
 import numpy as np
 import yaml
@@ -49,3 +50,26 @@ def test_velocity_correction_leaves_still_water_and_changes_a_flow(tmp_path):
     a, b = (_run(tmp_path, "cases/dambreak_lobovsky.yaml", c, 5, True) for c in (False, True))
     dv = np.max(np.abs(a.v - b.v))
     assert 1e-9 < dv < 1e-2 * np.max(np.abs(a.v)), dv
+
+
+def test_concentration_and_normals_without_matrices():
+    """OPS's row-by-row concentration and corrected gradient of it equal the matrix operators
+    (interpolation, self excluded, of 1; gradient1 applied to C) to round-off, including the
+    rows that fall back to L = I (a thin, sparse strip) and with ghost columns."""
+    from sph2mpi.core import operators as op
+    from sph2mpi.isph.shifting import Shifting, surface_normals
+    pos, vol = jittered_lattice(30, 12, 0.01, jitter=0.3, seed=4)
+    pos = np.vstack(([[0.5, 0.5], [0.5 + 0.012, 0.5]], pos))          # a pair far from the rest
+    vol = np.append([1e-4, 1e-4], vol)
+    st = stencil(pos, vol, 0.01, n_owned=330)                          # the last 32 are ghosts
+    ops = Shifting(st)
+    C = ops.interp @ np.ones(len(pos))
+    np.testing.assert_allclose(ops.concentration()[:330], C, rtol=1e-13, atol=0)
+    conc = np.concatenate((C, 1.0 + 0.1 * np.sin(40 * pos[330:, 0])))  # any ghost values
+    g1 = op.gradient1(st)
+    assert g1.n_fallback > 0
+    ref = g1.apply(conc)
+    got = op.corrected_gradient(st, conc)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-11 * np.abs(ref).max())
+    np.testing.assert_allclose(ops.normals(conc)[:330], surface_normals(g1, conc), rtol=0,
+                               atol=1e-10)

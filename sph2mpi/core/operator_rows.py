@@ -173,6 +173,55 @@ def grad1_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, det_min, min
         out_z[diag[i]] = -sz
 
 
+@njit(cache=True)
+def grad1_apply_rows(kid, h, indptr, indices, diag, pos, vol, phi, det_min, min_nb, out):
+    """``L_i sum_j V_j (phi_j - phi_i) grad w_ij`` per row, without the matrix (eq. 10 with
+    analysis moments and :func:`grad1_rows`' fallback ``L_i = I``): one pass sums both ``B_i``
+    and the uncorrected gradient, ``L_i`` applies to the sum."""
+    for i in range(indptr.shape[0] - 1):
+        b00 = 0.0
+        b01 = 0.0
+        b10 = 0.0
+        b11 = 0.0
+        sx = 0.0
+        sz = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j == i:
+                continue
+            rx, rz, r, w, f = pair(kid, h, pos, i, j)
+            gx = vol[j] * f * rx
+            gz = vol[j] * f * rz
+            b00 += gx * rx
+            b01 += gx * rz
+            b10 += gz * rx
+            b11 += gz * rz
+            d = phi[j] - phi[i]
+            sx += gx * d
+            sz += gz * d
+        det = b00 * b11 - b01 * b10
+        nnb = indptr[i + 1] - indptr[i] - 1
+        if nnb < min_nb or not det >= det_min:
+            out[i, 0] = sx
+            out[i, 1] = sz
+        else:
+            out[i, 0] = (b11 * sx - b01 * sz) / det
+            out[i, 1] = (-b10 * sx + b00 * sz) / det
+
+
+@njit(cache=True)
+def kernel_sum_rows(kid, h, indptr, indices, diag, pos, vol, out):
+    """``sum_{j != i} V_j w_ij`` per row (the interpolation of a constant 1, self excluded)."""
+    for i in range(indptr.shape[0] - 1):
+        c = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j != i:
+                rx, rz, r, w, f = pair(kid, h, pos, i, j)
+                c += vol[j] * w
+        out[i] = c
+
+
 @njit(cache=True, inline="always")
 def er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz):
     sxx = 0.0

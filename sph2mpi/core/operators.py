@@ -40,7 +40,9 @@ import numpy as np
 import scipy.sparse as sp
 from sph2mpi.core.kernels import Kernel
 from sph2mpi.core.neighbours import NeighborList
-from sph2mpi.core.operator_rows import (er_rows, grad1_rows, indicator_rows, interp_rows, pair_rows, scan_rows, sph2_rows)
+from sph2mpi.core.operator_rows import (er_rows, grad1_apply_rows, grad1_rows, indicator_rows,
+                                        interp_rows, kernel_sum_rows, pair_rows, scan_rows,
+                                        sph2_rows)
 
 GRAD1_DET_MIN = 0.1
 GRAD1_MIN_NEIGHBORS = 6
@@ -226,6 +228,26 @@ def gradient1(st, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS, forc
     grad1_rows(*st._args(), *st._moment_args(), float(det_min), int(min_neighbors), force, dx, dz,
                 L, fallback)
     return Gradient(st.csr(dx), st.csr(dz), L, fallback)
+
+
+def corrected_gradient(st, phi, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS):
+    """``(n_owned, 2)`` first-order corrected gradient (eq. 10) of one field ``phi`` (owned +
+    ghost values) with analysis moments, computed row by row without building the matrices:
+    :func:`gradient1` applied to ``phi``, to round-off, for a field needed only once."""
+    if st.real_moments:
+        raise ValueError("corrected_gradient takes analysis moments only")
+    out = np.empty((st.nl.n_owned, 2))
+    grad1_apply_rows(*st._args(), np.ascontiguousarray(phi, dtype=float), float(det_min),
+                     int(min_neighbors), out)
+    return out
+
+
+def kernel_sum(st):
+    """``sum_{j != i} V_j w_ij`` of the owned rows: :func:`interpolation` (self excluded) of a
+    constant 1, without the matrix."""
+    out = np.empty(st.nl.n_owned)
+    kernel_sum_rows(*st._args(), out)
+    return out
 
 
 def sph2(st, grad1, cond_max=SPH2_COND_MAX, min_neighbors=SPH2_MIN_NEIGHBORS, force_fallback=None):

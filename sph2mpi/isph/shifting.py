@@ -16,33 +16,43 @@ Optionally the velocity is carried to the shifted position by a first-order Tayl
 ``v_i += (dr_i . grad_hat) v_i`` (METHOD.md §7.1, last line; Xu et al. 2009, Lind et al. 2012).
 """
 
+from functools import cached_property
+
 import numpy as np
 from numba import njit
 
 from sph2mpi.core.kernels import w_dwdr
-from sph2mpi.core.operators import gradient1, interpolation
+from sph2mpi.core.operators import corrected_gradient, gradient1, interpolation, kernel_sum
 from sph2mpi.core.particles import padded
 
 _COS30 = np.cos(np.pi / 6.0)
 
 
 class Shifting:
-    """OPS at the advected positions (its own neighbour search: the particles moved): the
-    stencil ``st``, its corrected gradient ``grad1`` and interpolation ``interp`` (self excluded)."""
+    """OPS at the advected positions (its own neighbour list: the particles moved): the stencil
+    ``st``; its corrected gradient ``grad1`` and interpolation ``interp`` (self excluded) as
+    matrices are built only if asked for (the velocity correction): the concentration and the
+    normals are computed row by row."""
 
     def __init__(self, st):
         self.st = st
-        self.grad1 = gradient1(st)
-        self.interp = interpolation(st, include_self=False)
+
+    @cached_property
+    def grad1(self):
+        return gradient1(self.st)
+
+    @cached_property
+    def interp(self):
+        return interpolation(self.st, include_self=False)
 
     def concentration(self):
         """``C_i = sum_j V_j w_ij`` of the owned rows, padded with zero ghost rows."""
-        n_total = self.st.nl.n_total
-        return padded(self.interp @ np.ones(n_total), n_total)
+        return padded(kernel_sum(self.st), self.st.nl.n_total)
 
     def normals(self, conc):
-        """Outward normals of the owned rows (``conc`` refreshed on the ghosts), padded."""
-        return padded(surface_normals(self.grad1, conc), self.st.nl.n_total)
+        """Outward normals of the owned rows (``conc`` refreshed on the ghosts), padded:
+        :func:`surface_normals` of :func:`~sph2mpi.core.operators.corrected_gradient`."""
+        return padded(outward(corrected_gradient(self.st, conc)), self.st.nl.n_total)
 
     def shift(self, normal, surface, splash, fluid, speed_hat, dt, dx, cfg):
         """The analysis shift of the owned rows (``cfg``: the case's ``stabilisation.ops``)."""
@@ -81,7 +91,11 @@ def surface_normals(grad1, conc):
     ``conc`` is the concentration ``C_j = sum_k V_k w_jk`` on all columns (owned + ghosts); rows
     with a vanishing gradient get a zero normal.
     """
-    gC = grad1.apply(conc)
+    return outward(grad1.apply(conc))
+
+
+def outward(gC):
+    """``-gC / |gC|`` row by row (zero where ``gC`` vanishes)."""
     norm = np.linalg.norm(gC, axis=1)
     return np.where(norm[:, None] > 0, -gC / np.where(norm > 0, norm, 1.0)[:, None], 0.0)
 
