@@ -24,11 +24,16 @@ from sph2mpi.core.kernels import get_kernel
 from sph2mpi.parallel.slabs import SlabDecomposition
 from sph2mpi.parallel.pressure_solver import PPEError, PressureSolver
 from sph2mpi.parallel.profiling import phase
-from sph2mpi.core.particles import FLUID, Particles
+from sph2mpi.core.particles import FLUID, Particles, column_order
 from sph2mpi.scene.layout import Region, build_scene, column_weights
 from sph2mpi.scene.waves import SolitaryWave, StandingWave
 
 
+
+
+#: how far (in dx) a particle may stray past its slab before the strays migrate
+#: (:class:`~sph2mpi.parallel.slabs.SlabDecomposition`; docs/performance.md)
+MIGRATION_MARGIN = 1.0
 
 
 def load_case(source, comm=None, quick=False, overrides=None):
@@ -67,9 +72,11 @@ class Simulation:
         d = case.domain
         try:
             # ghost width: the support plus one spacing, because OPS searches neighbours again
-            # after the particles moved (< 0.2 dx per step: CFL 0.1 plus the 0.1 dx limiter)
+            # after the particles moved (< 0.2 dx per step: CFL 0.1 plus the 0.1 dx limiter),
+            # plus the margin particles may stray past their slab (migration every few steps)
             self.dec = SlabDecomposition(comm, d.x_min, d.x_max,
-                                         self.kernel.support_radius(self.h) + self.dx)
+                                         self.kernel.support_radius(self.h) + self.dx,
+                                         margin=MIGRATION_MARGIN * self.dx)
         except ValueError as exc:
             raise CaseError(f"domain/resolution: {exc}") from None
         regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity),
@@ -92,6 +99,7 @@ class Simulation:
         self._resume = None                     # the frame index a restart continues after, if own
         self.stepper = None
         self.last_info = None
+        self._reorder_due = True                # the layout's order: cell order at the first step
         self.imbalance = self.dec.imbalance(int(np.count_nonzero(self.particles.fluid)))
 
     # ------------------------------------------------------------------------------------------
@@ -116,12 +124,21 @@ class Simulation:
         s = self._ensure_stepper()
         dec = self.dec
         P = dec.migrate(self.particles)
+        moved = P is not self.particles        # particles changed rank (migrate's contract)
         par = self.case.parallel
         if dec.size > 1 and self.step_no % par.rebalance_every == 0:
             self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
             if self.imbalance > par.max_imbalance:
-                P = dec.balance(P)
+                P, moved = dec.balance(P), True
                 self.imbalance = dec.imbalance(int(np.count_nonzero(P.kind == FLUID)))
+        every = par.reorder_every
+        reorder = every > 0 and (moved or self._reorder_due or self.step_no % every == 0)
+        if reorder:
+            with phase("reorder"):
+                P = P.subset(column_order(P.x, P.gid, s.dx))
+        if moved or reorder:
+            s.solver.invalidate()               # the PPE's rows are other particles now
+        self._reorder_due = False
         dt = dt_nominal = s.time_step(P, reduce_min=dec.min)
         lands = False
         if until is not None:
@@ -207,6 +224,7 @@ class Simulation:
                                    gid[rows].copy(), frame["volume"][rows].astype(float))
         self.t = float(frame["time"])
         self.step_no = int(frame["step"])
+        self._reorder_due = True                # as the run that wrote the frame does
         nf, ng = attrs.get("next_frame"), attrs.get("next_gauge")
         self._schedule = (None if nf is None else float(nf), None if ng is None else float(ng))
         self._resume = resume
@@ -246,6 +264,7 @@ class Simulation:
         both build a new PPE preconditioner at their next step (a restart starts with one)."""
         if self.stepper is not None:
             self.stepper.solver.invalidate()
+        self._reorder_due = True                # back in cell order at the next step, as a restart
         P = self.particles
         order = np.argsort(P.gid[:P.n_owned], kind="stable")
         if np.all(order[1:] > order[:-1]):

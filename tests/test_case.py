@@ -33,7 +33,8 @@ def test_default_parses_to_the_dataclass_defaults():
     assert case.resolution.n_wall_layers == 3
     assert case.output_dir == Path("runs/case")
     assert dict(case.solver) == {"ksp_type": "gmres", "ksp_rtol": "1e-08", "ksp_max_it": "500",
-                                 "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
+                                 "pc_type": "hypre", "pc_hypre_type": "boomeramg",
+                                 "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0"}
 
 
 def test_default_text_has_every_key_and_a_comment_for_each():
@@ -181,6 +182,7 @@ def test_solver_flattening_example():
                                   "pc": {"hypre": {"boomeramg": {"strong_threshold": 0.5}}}}})
     assert dict(case.solver) == {"ksp_type": "gmres", "ksp_rtol": "1e-08", "ksp_max_it": "500",
                                  "pc_type": "hypre", "pc_hypre_type": "boomeramg",
+                                 "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0",
                                  "pc_hypre_boomeramg_strong_threshold": "0.5"}
 
 
@@ -189,7 +191,8 @@ def test_solver_merges_over_the_default_and_converts_values():
                                   "ksp_initial_guess_nonzero": True}})
     assert dict(case.solver) == {"ksp_type": "bcgs", "ksp_rtol": "1e-08", "ksp_max_it": "500",
                                  "pc_type": "hypre", "pc_hypre_type": "boomeramg", "ksp_monitor": "",
-                                 "pc_hypre_boomeramg_agg_nl": "1", "ksp_initial_guess_nonzero": "true"}
+                                 "pc_hypre_boomeramg_agg_nl": "1", "ksp_initial_guess_nonzero": "true",
+                                 "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0"}
 
 
 # --- errors: every bad case names its key path in a one-line message ------------------------------

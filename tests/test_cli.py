@@ -156,6 +156,12 @@ BAD = [
      "solver: PETSc refused the options", ["-ppe_pc_type boomer is not a PETSc PC type", "hypre"]),
     ("ksp-rtol-not-a-number", "solver: {{ksp_rtol: abc}}\n" + SAFE,
      "solver: PETSc refused the options", ["-ppe_ksp_rtol abc", "PETSc error"]),
+    ("pc-rebuild-every-not-an-integer", "solver: {{pc_rebuild_every: often}}\n" + SAFE,
+     "solver: -ppe_pc_rebuild_every must be an integer >= 1", ["got 'often'"]),
+    ("pc-rebuild-growth-negative", "solver: {{pc_rebuild_growth: -1}}\n" + SAFE,
+     "solver: -ppe_pc_rebuild_growth must be a number >= 0", ["got '-1'"]),
+    ("negative-reorder", "parallel: {{reorder_every: -5}}\n" + SAFE,
+     "parallel.reorder_every", ["got -5"]),
 ]
 
 

@@ -98,3 +98,61 @@ def test_defaults_of_one_run_do_not_leak_into_the_next():
         c = PressureSolver({"ksp_type": "gmres"}, prefix="cl_")
         assert c.ksp_type == "cg"
     PETSc.Options().delValue("cl_ksp_type")
+
+
+def test_split_rows_rebuild_the_matrix():
+    """split_rows' two blocks (owned columns local, ghost columns global and sorted) hold exactly
+    the local rows with every column numbered globally: a dense comparison, with ghost rows
+    whose global ids are not in local order."""
+    from sph2mpi.parallel.pressure_solver import split_rows
+    pos, vol = jittered_lattice(12, 8, 0.01, jitter=0.3, seed=2)
+    n_owned, n_total = 60, len(pos)
+    st = stencil(pos, vol, 0.01, n_owned=n_owned)
+    data = np.random.default_rng(1).normal(size=st.nl.nnz)
+    offset = 500
+    rows = np.empty(n_total, dtype=np.int64)
+    rows[:n_owned] = offset + np.arange(n_owned)
+    rows[n_owned:] = np.random.default_rng(3).permutation(n_total - n_owned) * 7 + 1000
+    (di, dj, da), (oi, oj, oa) = split_rows(st.nl.indptr, st.nl.indices, data, n_owned, rows)
+    full = np.zeros((n_owned, rows.max() + 1))
+    r = np.repeat(np.arange(n_owned), np.diff(st.nl.indptr))
+    full[r, rows[st.nl.indices]] = data
+    got = np.zeros_like(full)
+    got[np.repeat(np.arange(n_owned), np.diff(di)), offset + dj] = da
+    got[np.repeat(np.arange(n_owned), np.diff(oi)), oj] += oa
+    assert oi[-1] > 0 and np.array_equal(got, full)
+    assert all(np.all(np.diff(oj[oi[i]:oi[i + 1]]) > 0) and np.all(np.diff(dj[di[i]:di[i + 1]]) > 0)
+               for i in range(n_owned))
+    assert np.all(dj < n_owned) and np.all(oj >= 1000)
+
+
+def test_preconditioner_reuse_and_its_options():
+    """-ppe_pc_rebuild_every k keeps the preconditioner for k solves (fewer setups, the same
+    solution to the tolerance), invalidate() forces a new one, and a bad value is one line."""
+    from sph2mpi.parallel.pressure_solver import SolverOptionsError
+    n = 24
+    pos, vol = jittered_lattice(n, n, 1.0 / n, jitter=0.25, seed=3)
+    st = stencil(pos, vol, 1.0 / n)
+    lap = op.sph2(st, op.gradient1(st)).laplacian().tocsr()
+    inner = interior(pos, 0.0, 1.0, st.kernel.support_radius(st.h))
+    row = np.repeat(np.arange(len(pos)), np.diff(lap.indptr))
+    p_ex, f = exact(pos)
+    results = {}
+    for every in (1, 3):
+        ksp = solver(ksp_rtol="1e-10", pc_rebuild_every=str(every))
+        out = []
+        for k in range(6):                  # a slowly changing matrix: the edge rows' scale
+            data = np.where(inner[row], lap.data, 0.0)
+            data[st.nl.diag[~inner]] = 1.0 + 0.01 * k
+            rhs = np.where(inner, f, (1.0 + 0.01 * k) * p_ex)
+            if k == 1 and every == 3:
+                ksp.invalidate()
+            out.append(ksp.solve(lap.indptr, lap.indices, data, rhs, np.zeros(len(pos))))
+        results[every] = (out, ksp.rebuilds)
+        ksp.destroy()
+    assert results[1][1] == 6 and results[3][1] == 3       # built at solves 0, 1 (asked) and 4
+    for a, b in zip(results[1][0], results[3][0]):
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-7 * np.abs(a).max())
+    with pytest.raises(SolverOptionsError, match=r"-t\d+_pc_rebuild_every must be an integer >= 1 "
+                                                 r"\(got 'often'\)"):
+        solver(pc_rebuild_every="often")

@@ -368,6 +368,9 @@ class Shoreline:
 class Parallel:
     rebalance_every: Int = key(50, "steps between load-balance checks", ge=1)
     max_imbalance: Real = key(0.1, "rebalance above this max/mean - 1 of fluid counts", ge=0)
+    reorder_every: Int = key(50, (
+        "steps between putting each rank's particles in column order for memory locality, also "
+        "done after every frame (sph2mpi.core.particles.column_order); 0: never"), ge=0)
 
 
 @section
@@ -406,7 +409,12 @@ SOLVER_DEFAULTS = {"ksp_type": ("gmres", "Krylov method (the PPE matrix is non-s
                    "ksp_rtol": (1.0e-8, "relative residual tolerance"),
                    "ksp_max_it": (500, "iteration limit"),
                    "pc_type": ("hypre", "preconditioner package"),
-                   "pc_hypre_type": ("boomeramg", "algebraic multigrid (METHOD.md §5.2)")}
+                   "pc_hypre_type": ("boomeramg", "algebraic multigrid (METHOD.md §5.2)"),
+                   "pc_rebuild_every": (10, "sph2mpi's, not PETSc's: steps a preconditioner is "
+                                        "kept (1: rebuilt every step; docs/performance.md)"),
+                   "pc_rebuild_growth": (2.0, "sph2mpi's: rebuilt sooner when a solve takes more "
+                                         "than this times the iterations of the one that built "
+                                         "it (0: never sooner)")}
 
 
 def option_value(value) -> str:

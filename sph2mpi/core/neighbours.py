@@ -218,8 +218,16 @@ def _cell_search(pts, n_owned, r):
         fill[c] += 1
     r2 = r * r
     indptr = np.zeros(n_owned + 1, dtype=np.int32)
-    # a disc of radius r covers pi/9 of its 3x3 cells of side r: start there, grow when short
-    indices = np.empty(n_owned * 8 + 64, dtype=np.int32)
+    # a disc of radius r covers pi/9 of its 3x3 cells of side r: start at 0.4 of the cells'
+    # particles (the nine-cell sums first, cheap), grow by a quarter when short
+    total = 0
+    for i in range(n_owned):
+        cx = cell[i] // ncz
+        cz = cell[i] % ncz
+        z0, z1 = max(cz - 1, 0), min(cz + 2, ncz)
+        for ax in range(max(cx - 1, 0), min(cx + 2, ncx)):
+            total += start[ax * ncz + z1] - start[ax * ncz + z0]
+    indices = np.empty(int(0.4 * total) + 64, dtype=np.int32)
     p = 0
     for i in range(n_owned):
         cx = cell[i] // ncz
@@ -230,7 +238,7 @@ def _cell_search(pts, n_owned, r):
         for ax in range(x0, x1):
             bound += start[ax * ncz + z1] - start[ax * ncz + z0]
         if p + bound > indices.shape[0]:
-            grown = np.empty(max(int(1.5 * indices.shape[0]), p + bound), dtype=np.int32)
+            grown = np.empty(max(int(1.25 * indices.shape[0]), p + bound), dtype=np.int32)
             grown[:p] = indices[:p]
             indices = grown
         xi = pts[i, 0]

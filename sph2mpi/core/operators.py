@@ -134,6 +134,13 @@ class _Fallbacks:
 
 
 @dataclass(frozen=True, eq=False)
+class FallbackReport(_Fallbacks):
+    """What is left of an operator once its weights were used: the rows that fell back."""
+
+    fallback: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class Gradient(_Fallbacks):
     """A gradient operator: ``x @ phi`` and ``z @ phi`` are the two components.
 

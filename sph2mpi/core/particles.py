@@ -61,3 +61,18 @@ def padded(a, n_total):
     out = np.zeros((n_total,) + a.shape[1:], dtype=a.dtype)
     out[:len(a)] = a
     return out
+
+
+
+def column_order(x, gid, width):
+    """The permutation that puts particles in memory locality order: by columns of ``width``
+    (real x), bottom to top within a column (real z), by global id where both tie; the scene
+    layout's own order. Neighbours then sit close in memory, which the operators' gathers and the
+    PPE's AMG setup need: a random order doubles the step's time; this order beats a Morton
+    order of cells by 9 % on the step bench, as the AMG smoother likes it best
+    (docs/performance.md). It depends only on the positions and ids, so a restart that reorders
+    the same state gets the same order."""
+    if len(x) == 0:
+        return np.zeros(0, dtype=np.int64)
+    column = np.floor((x[:, 0] - x[:, 0].min()) / width).astype(np.int64)
+    return np.lexsort((gid, x[:, 1], column))

@@ -5,6 +5,7 @@
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 #: the dummies' velocity in the PPE source: the Shepard copy of ``v*`` (METHOD.md §5 step 6), or
 #: that copy with the wall-normal part of ``v^N`` mirrored (:func:`wall_normal_mirror`)
@@ -29,12 +30,26 @@ def wall_normal_mirror(T, x, z, pos_hat, v_wall, walls, x_min, x_max):
 def shepard(interp, fluid_cols, wall_rows):
     """Shepard weights ``w_wf = V_f w_wf / sum_f V_f w_wf`` of wall rows over fluid columns
     (METHOD.md §5 step 3; volume-weighted), zero rows for fluid rows; same CSR pattern."""
-    data = np.where(fluid_cols[interp.indices], interp.data, 0.0)
-    m = sp.csr_matrix((data, interp.indices, interp.indptr), shape=interp.shape)
-    rowsum = np.asarray(m.sum(axis=1)).ravel()
-    scale = np.where(wall_rows & (rowsum > 0), 1.0 / np.where(rowsum > 0, rowsum, 1.0), 0.0)
-    m.data = data * np.repeat(scale, np.diff(interp.indptr))
+    data = np.empty(interp.nnz)
+    _shepard_rows(interp.indptr, interp.indices, interp.data,
+                  np.ascontiguousarray(fluid_cols, dtype=np.bool_),
+                  np.ascontiguousarray(wall_rows, dtype=np.bool_), data)
+    m = sp.csr_matrix((data, interp.indices, interp.indptr), shape=interp.shape, copy=False)
+    m.has_sorted_indices = True
     return m
+
+
+@njit(cache=True)
+def _shepard_rows(indptr, indices, interp, fluid_cols, wall_rows, out):
+    """Row by row: the fluid columns' weights, scaled by one over their sum on wall rows (zero
+    rows elsewhere, and where no fluid is in reach). tests/test_isph.py checks it against numpy."""
+    for i in range(indptr.shape[0] - 1):
+        total = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            total += interp[p] if fluid_cols[indices[p]] else 0.0
+        scale = 1.0 / total if wall_rows[i] and total > 0 else 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            out[p] = (interp[p] if fluid_cols[indices[p]] else 0.0) * scale
 
 
 class Dummies:

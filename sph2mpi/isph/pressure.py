@@ -22,6 +22,7 @@ The global numbering of rows and columns belongs to the solver
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from sph2mpi.isph.free_surface import surface_pressure
 
@@ -55,14 +56,13 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
     n = nl.n_owned
     fo = dummies.fluid[:n]
     rho, g = physics.rho, physics.gravity
-    row = nl.rows
     interior = fo & ~surface.surface
     wall_rows = dummies.fluid_rows()
-    data = np.where(interior[row], lap.data, 0.0)
-    data -= np.where(wall_rows[row], dummies.weights.data, 0.0)
-    data[nl.diag[~interior]] = 1.0
+    data = np.empty(nl.nnz)
+    near_surface = np.empty(n, dtype=np.bool_)
+    ppe_rows(nl.indptr, nl.indices, nl.diag, lap.data, dummies.weights.data, interior, wall_rows,
+             np.ascontiguousarray(surface_all, dtype=np.bool_), data, near_surface)
     rhs = np.zeros(n)
-    near_surface = (st.csr(np.ones(nl.nnz)) @ surface_all.astype(float)) > 0
     gam = np.where(near_surface, 0.0, gamma)
     rhs[interior] = (rho / dt * div + gam * rho * (1.0 - surface.number_density / n0)
                      / dt_n ** 2)[interior]
@@ -73,3 +73,20 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
         rhs[top] = surface_pressure(transform, rho, g, dx, P.x[:n, 0], P.vol[:n], fs_pressure,
                                     dynamic)[top]
     return PPESystem(nl.indptr, nl.indices, data, rhs)
+
+
+@njit(cache=True)
+def ppe_rows(indptr, indices, diag, lap, weights, interior, wall_rows, surface_all, data, near):
+    """The matrix rows of :func:`assemble` in one pass: ``lap`` on interior fluid rows, ``-w_wf``
+    (the Shepard weights) on wall rows, 1 on the diagonal of every non-interior row (Dirichlet,
+    and the wall rows' own ``p_w``); ``near[i]``: a surface particle in row i's stencil (self
+    included). tests/test_isph.py checks it against the numpy expressions."""
+    for i in range(indptr.shape[0] - 1):
+        inner, wall = interior[i], wall_rows[i]
+        close = False
+        for p in range(indptr[i], indptr[i + 1]):
+            data[p] = (lap[p] if inner else 0.0) - (weights[p] if wall else 0.0)
+            close = close or surface_all[indices[p]]
+        if not inner:
+            data[diag[i]] = 1.0
+        near[i] = close

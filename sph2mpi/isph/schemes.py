@@ -67,8 +67,9 @@ class StepOperators:
 
     ``lap``: Laplacian matrix K; ``gx, gz``: pressure-gradient matrices (scheme-dependent);
     ``dx, dz``: first-order real derivative matrices used for the divergence; ``interp``: the
-    0th-order interpolation ``V_j w_ij`` (Shepard weights, XSPH); ``grad1``/``hessian``: the
-    analysis operators (fallback reports); ``s``, ``alpha``: per-row transform factors.
+    0th-order interpolation ``V_j w_ij`` (Shepard weights, XSPH); ``grad1``/``hessian``: which
+    rows of the analysis operators fell back (their weights are dropped once the real-space
+    ones are made: 1 kB per particle); ``s``, ``alpha``: per-row transform factors.
     """
 
     lap: sp.csr_matrix
@@ -77,8 +78,8 @@ class StepOperators:
     dx: sp.csr_matrix
     dz: sp.csr_matrix
     interp: sp.csr_matrix
-    grad1: op.Gradient
-    hessian: op.Hessian
+    grad1: op.FallbackReport
+    hessian: op.FallbackReport
     s: np.ndarray
     alpha: np.ndarray
 
@@ -119,14 +120,17 @@ def build(scheme, st, transform, x, z, splash=None):
     alpha = transform.alpha(x)
     s = np.broadcast_to(transform.s(x, z), alpha.shape)
     c0 = np.broadcast_to(transform.c0(x, z), alpha.shape)
-    if st.real_moments and press is g1:
+    proposed = press is g1
+    if st.real_moments and proposed:
         # proposed: SPH(2) rows already hold the map's curvature; E&R fallback rows do not
         c0 = np.where(hess.fallback, c0, 0.0)
-    lap, dx, dz = (np.empty(st.nl.nnz) for _ in range(3))
+    # in place: the analysis weights are not needed after this (the peak memory of the build)
+    lap, dx, dz = hess.xx.data, g1.x.data, g1.z.data
     chain_rule(st.nl.indptr, hess.xx.data, hess.zz.data, hess.xz.data, g1.x.data, g1.z.data,
                _row_values(alpha), _row_values(s), _row_values(c0), lap, dx, dz)
     lap, dx, dz = st.csr(lap), st.csr(dx), st.csr(dz)
-    if press is g1:
+    g1, hess = op.FallbackReport(g1.fallback), op.FallbackReport(hess.fallback)
+    if proposed:
         gx, gz = dx, dz
     else:
         row = st.nl.rows
@@ -144,7 +148,9 @@ def _row_values(a):
 def chain_rule(indptr, hxx, hzz, hxz, g1x, g1z, alpha, s, c0, lap, dx, dz):
     """Real-space weights from the analysis ones, row by row (eqs. 18-21, module docstring):
     ``lap = xx + (alpha^2 + s^2) zz + 2 s xz + c0 g1z``, ``dx = g1x + s g1z``, ``dz = alpha g1z``
-    (one pass, no temporaries; tests/test_schemes.py checks it against the numpy expressions)."""
+    (one pass, no temporaries; tests/test_transformed_operators.py checks it against the numpy
+    expressions). The outputs may be the arrays of ``hxx``, ``g1x``, ``g1z``: every entry is read
+    before it is written."""
     for i in range(indptr.shape[0] - 1):
         a, si, ci = alpha[i], s[i], c0[i]
         t = a * a + si * si

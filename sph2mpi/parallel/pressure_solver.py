@@ -88,6 +88,53 @@ def _sort_rows(indptr, cols, data):
             data[q + 1] = v
 
 
+def _int():
+    return petsc().IntType
+
+
+def split_rows(indptr, indices, data, n_owned, global_rows):
+    """Local CSR rows (local columns sorted, owned particles ``< n_owned`` first) split for
+    ``MatCreateMPIAIJWithSplitArrays``: ``((i, j, a), (oi, oj, oa))``, the block of the owned
+    columns with local column ids (the owned rows are numbered contiguously, so a local id is
+    the global one less the rank's offset) and the block of the ghost columns with their global
+    ids ``global_rows[j]``, sorted within each row."""
+    it = _int()
+    n_loc = np.count_nonzero(np.asarray(indices) < n_owned)
+    di, oi = np.empty(n_owned + 1, dtype=it), np.empty(n_owned + 1, dtype=it)
+    dj, da = np.empty(n_loc, dtype=it), np.empty(n_loc)
+    oj, oa = np.empty(len(indices) - n_loc, dtype=it), np.empty(len(indices) - n_loc)
+    _split_rows(np.asarray(indptr), np.asarray(indices), np.asarray(data, dtype=np.float64),
+                n_owned, np.asarray(global_rows, dtype=np.int64), di, dj, da, oi, oj, oa)
+    return (di, dj, da), (oi, oj, oa)
+
+
+@njit(cache=True)
+def _split_rows(indptr, indices, data, n_owned, global_rows, di, dj, da, oi, oj, oa):
+    p = q = 0
+    di[0] = oi[0] = 0
+    for i in range(indptr.shape[0] - 1):
+        q0 = q
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if j < n_owned:
+                dj[p] = j
+                da[p] = data[k]
+                p += 1
+            else:
+                g = global_rows[j]
+                v = data[k]
+                r = q - 1                      # insertion by global id (few ghost columns)
+                while r >= q0 and oj[r] > g:
+                    oj[r + 1] = oj[r]
+                    oa[r + 1] = oa[r]
+                    r -= 1
+                oj[r + 1] = g
+                oa[r + 1] = v
+                q += 1
+        di[i + 1] = p
+        oi[i + 1] = q
+
+
 def unused_options():
     """Names of options in PETSc's database that nothing has read (PETSc ``PetscOptionsLeftGet``),
     e.g. a misspelled ``-ppe_ksp_tpye``; ``None`` if the PETSc library cannot be queried."""
@@ -155,8 +202,10 @@ class PressureSolver:
                                           float, 0.0)
 
     def invalidate(self):
-        """Make the next solve rebuild the preconditioner (the particles were reordered, or a
-        frame was written: a restart from it starts with a new one, and so does this run)."""
+        """Make the next solve rebuild the preconditioner: its rows are other particles now
+        (migration, a reorder), or a frame was written (a restart from it starts with a new
+        one, and so does this run). The caller says so; a change of the local size is seen
+        here."""
         self._since_rebuild = None
 
     def _reuse(self):
@@ -182,11 +231,17 @@ class PressureSolver:
 
     def solve_local(self, system, guess, halo, step=-1, time=float("nan")):
         """Solve one step's PPE given as local CSR rows (:class:`~sph2mpi.isph.pressure.PPESystem`,
-        local column indices): the columns are numbered by the halo's global rows of every local
-        particle and sorted within each row, then :meth:`solve`."""
-        indptr, cols, data = sort_rows(system.indptr, halo.ppe_rows[system.indices], system.data)
-        return self.solve(indptr, cols, data, system.rhs, guess, n_global=halo.n_global,
-                          step=step, time=time)
+        local column indices, sorted within each row: owned particles first, then ghosts). On
+        one rank these are the matrix's own arrays; on several they are split into the block of
+        the owned columns and the block of the ghost columns, numbered by the halo's global PPE
+        rows (:func:`split_rows`), which PETSc takes without copying."""
+        n = len(system.rhs)
+        if halo.n_global == n:
+            csr = tuple(np.ascontiguousarray(a, dtype=t) for a, t in (
+                (system.indptr, _int()), (system.indices, _int()), (system.data, np.float64)))
+        else:
+            csr = split_rows(system.indptr, system.indices, system.data, n, halo.ppe_rows)
+        return self._solve(csr, system.rhs, guess, halo.n_global, step, time)
 
     def solve(self, indptr, columns, data, rhs, guess, n_global=None, step=-1, time=float("nan")):
         """Solve ``A p = rhs`` for this rank's rows.
@@ -200,18 +255,22 @@ class PressureSolver:
 
         Returns the local solution as a numpy array.
         """
+        indptr, cols, data = sort_rows(indptr, columns, data)
+        csr = (np.asarray(indptr, dtype=_int()), cols.astype(_int()), data)
+        return self._solve(csr, rhs, guess, len(rhs) if n_global is None else n_global, step, time)
+
+    def _solve(self, csr, rhs, guess, n_global, step, time):
+        """:meth:`solve` for ``csr`` in the form ``createAIJWithArrays`` takes: ``(indptr,
+        columns, data)`` with global columns, or the split blocks of :func:`split_rows`."""
         PETSc = petsc()
         n = len(rhs)
-        N = n if n_global is None else int(n_global)
+        N = int(n_global)
         with phase("assembly"):
-            # MatCreate{Seq,MPI}AIJWithArrays: one rank's matrix wraps the arrays (no copy: they
-            # are kept until the next solve, as the KSP holds the matrix until then); ten times
-            # faster than createAIJ(csr=...), which inserts row by row (docs/performance.md)
-            self._csr = (np.ascontiguousarray(indptr, dtype=PETSc.IntType),
-                         np.ascontiguousarray(columns, dtype=PETSc.IntType),
-                         np.ascontiguousarray(data, dtype=PETSc.ScalarType))
-            A = PETSc.Mat().createAIJWithArrays(size=((n, N), (n, N)), csr=self._csr,
-                                                comm=self.comm)
+            # MatCreateSeqAIJWithArrays / MatCreateMPIAIJWithSplitArrays wrap the arrays (no
+            # copy: they are kept until the next solve, as the KSP holds the matrix until then);
+            # ten times faster than createAIJ(csr=...), which inserts row by row
+            self._csr = csr
+            A = PETSc.Mat().createAIJWithArrays(size=((n, N), (n, N)), csr=csr, comm=self.comm)
             A.assemble()
             b = A.createVecLeft()
             x = A.createVecRight()

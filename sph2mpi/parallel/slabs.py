@@ -52,15 +52,19 @@ class SlabDecomposition:
     comm : mpi4py communicator or None.
     x_min, x_max : the side walls (slab edges stay inside).
     ghost_width : the widest stencil (analysis-space support radius); slabs narrower than twice
-        this are refused.
+        this plus ``margin`` are refused.
+    margin : how far an owned particle may stray past its slab before :meth:`migrate` moves the
+        strays (the ghost layer widens by as much): ownership then changes every few steps, not
+        every step, and the PPE keeps its preconditioner in between.
     """
 
-    def __init__(self, comm=None, x_min=0.0, x_max=1.0, ghost_width=0.0):
+    def __init__(self, comm=None, x_min=0.0, x_max=1.0, ghost_width=0.0, margin=0.0):
         self.comm = _mpi().COMM_WORLD if comm is None else comm
         self.rank = self.comm.Get_rank()
         self.size = self.comm.Get_size()
         self.x_min, self.x_max = float(x_min), float(x_max)
-        self.ghost_width = float(ghost_width)
+        self.margin = float(margin)
+        self.ghost_width = float(ghost_width) + self.margin
         self.min_width = 2.0 * self.ghost_width
         if self.size > 1 and (self.x_max - self.x_min) / self.size < self.min_width:
             most = max(int((self.x_max - self.x_min) // self.min_width), 1)
@@ -72,9 +76,9 @@ class SlabDecomposition:
         self.edges = np.concatenate(([-np.inf], inner, [np.inf]))
 
     @classmethod
-    def serial(cls, x_min=0.0, x_max=1.0, ghost_width=0.0):
+    def serial(cls, x_min=0.0, x_max=1.0, ghost_width=0.0, margin=0.0):
         """One rank without MPI: the same code path, every exchange trivial (mpi4py not needed)."""
-        return cls(_OneProcess(), x_min, x_max, ghost_width)
+        return cls(_OneProcess(), x_min, x_max, ghost_width, margin)
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -159,7 +163,7 @@ class SlabDecomposition:
         self.comm.Allreduce(_mpi().IN_PLACE, hist, op=_mpi().SUM)
         centres = self.x_min + (np.arange(nb) + 1.0) * bw        # right edge of each bin
         self.set_edges_by_weight(centres, hist)
-        return self.migrate(P)
+        return self.migrate(P, everyone=True)
 
     def imbalance(self, n_fluid):
         """``max / mean - 1`` of the owned fluid counts (collective)."""
@@ -170,17 +174,27 @@ class SlabDecomposition:
         return max(counts) / mean - 1.0 if mean > 0 else 0.0
 
     # particles -------------------------------------------------------------------------------
-    def migrate(self, P):
-        """Send every owned particle to the rank owning its x (collective ``Alltoallv``)."""
+    def migrate(self, P, everyone=False):
+        """Send the owned particles outside this rank's slab to the ranks owning their x
+        (collective ``Alltoallv``), once one of them, on any rank, is more than ``margin`` past
+        its slab, or at once with ``everyone`` (after the edges moved). Returns the owned
+        particles: ``P`` itself (without ghost rows) when nothing moved; otherwise those that
+        stayed, in their order, then those that arrived, by global id (deterministic)."""
         P = P.subset(np.arange(P.n_owned)) if P.n_owned < P.n else P
         if self.size == 1:
             return P
         with phase("exchange"):
-            return self._migrate(P)
+            return self._migrate(P, everyone)
 
-    def _migrate(self, P):
+    def _migrate(self, P, everyone):
         MPI = _mpi()
-        dest = self.owner(P.x[:, 0])
+        x = P.x[:, 0]
+        if not everyone:
+            lo, hi = self.edges[self.rank], self.edges[self.rank + 1]
+            far = bool(np.any((x < lo - self.margin) | (x >= hi + self.margin)))
+            if not self.comm.allreduce(far, op=MPI.LOR):
+                return P
+        dest = self.owner(x)
         order = np.argsort(dest, kind="stable")
         send = _pack(P)[order]
         scount = np.bincount(dest, minlength=self.size).astype(np.int64)
@@ -191,7 +205,10 @@ class SlabDecomposition:
         self.comm.Alltoallv([send, (sc, _displ(sc)), MPI.DOUBLE],
                             [recv, (rc, _displ(rc)), MPI.DOUBLE])
         Q = _unpack(recv)
-        return Q.subset(np.argsort(Q.gid, kind="stable"))      # deterministic local order
+        start = int(rcount[:self.rank].sum())                 # the block this rank kept
+        kept = np.arange(start, start + int(rcount[self.rank]))
+        came = np.setdiff1d(np.arange(len(Q.gid)), kept)
+        return Q.subset(np.concatenate((kept, came[np.argsort(Q.gid[came], kind="stable")])))
 
     def halo(self, P):
         """Owned particles + ghosts within the ghost width of each edge (collective).
