@@ -184,3 +184,31 @@ def test_free_edge_rows_fall_back_finite_and_reported():
     assert h2.fallback[[5, 70]].all()
     er = op.espanol_revenga(st)
     np.testing.assert_allclose(h2.xx[70].toarray(), er.xx[70].toarray(), rtol=1e-14)
+
+
+@pytest.mark.parametrize("moments", ["analysis", "real"])
+def test_proposed_set_is_the_three_builders_bit_for_bit(moments):
+    """proposed_set (eq. 10, SPH(2) and the interpolation in four passes) gives exactly what
+    gradient1, sph2 and interpolation give, with forced and automatic fallback rows (a sparse
+    edge), ghost columns, and analysis or real Taylor moments."""
+    pos, vol = jittered_lattice(16, 10, DX, jitter=0.3, seed=21)
+    pos = np.vstack(([[5.0, 5.0], [5.0 + 0.9 * DX, 5.0]], pos))
+    vol = np.append([DX * DX, DX * DX], vol)
+    n_owned = 140
+    st = stencil(pos, vol, DX, n_owned=n_owned)
+    if moments == "real":
+        factors = np.column_stack((0.2 * np.sin(pos[:n_owned, 0] * 30), 1.0 + pos[:n_owned, 0]))
+        st = op.Stencil(st.nl, st.pos, st.vol, st.kernel, st.h,
+                        moment_pos=pos * [1.0, 0.8], moment_map=factors)
+    force = np.zeros(n_owned, dtype=bool)
+    force[[7, 40]] = True
+    g1 = op.gradient1(st, force_fallback=force)
+    h2 = op.sph2(st, g1, force_fallback=force)
+    w = op.interpolation(st, include_self=False)
+    g, h, iw = op.proposed_set(st, force_fallback=force)
+    assert g1.fallback[:2].all() and h2.n_fallback > 2
+    for a, b in ((g1.x, g.x), (g1.z, g.z), (h2.xx, h.xx), (h2.zz, h.zz), (h2.xz, h.xz), (w, iw)):
+        assert np.array_equal(a.data, b.data) and np.array_equal(a.indices, b.indices)
+    assert np.array_equal(g1.L, g.L) and np.array_equal(g1.fallback, g.fallback)
+    assert np.array_equal(h2.fallback, h.fallback)
+    assert np.array_equal(h2.cond, h.cond, equal_nan=True)

@@ -122,7 +122,12 @@ def scan_rows(kid, h, indptr, indices, diag, pos, vol, fluid, rpos, s, alpha, ca
 
 @njit(cache=True)
 def grad1_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, det_min, min_nb, force,
-                out_x, out_z, L, fb):
+                out_x, out_z, L, fb, out_w):
+    """``L_i`` and the weights of eq. 10; with ``out_x`` empty only ``L_i`` and the fallback
+    flags (:func:`sph2_rows` then writes the weights); with ``out_w`` not empty also the
+    interpolation weights ``V_j w_ij`` (self excluded) of :func:`interp_rows`, same pass."""
+    interp = out_w.shape[0] > 0
+    weights = out_x.shape[0] > 0
     for i in range(indptr.shape[0] - 1):
         b00 = 0.0
         b01 = 0.0
@@ -133,6 +138,8 @@ def grad1_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, det_min, min
             if j == i:
                 continue
             rx, rz, r, w, f = pair(kid, h, pos, i, j)
+            if interp:
+                out_w[p] = vol[j] * w
             gx = vol[j] * f * rx
             gz = vol[j] * f * rz
             # moment displacement d_ij (= r_hat_ij for analysis moments)
@@ -154,6 +161,10 @@ def grad1_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, det_min, min
         L[i, 0, 1] = l01
         L[i, 1, 0] = l10
         L[i, 1, 1] = l11
+        if interp:
+            out_w[diag[i]] = 0.0
+        if not weights:
+            continue
         sx = 0.0
         sz = 0.0
         for p in range(indptr[i], indptr[i + 1]):
@@ -262,7 +273,10 @@ def er_rows(kid, h, indptr, indices, diag, pos, vol, out_xx, out_zz, out_xz):
 
 @njit(cache=True)
 def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, cond_max, min_nb,
-               out_xx, out_zz, out_xz, cond, fb):
+               out_xx, out_zz, out_xz, cond, fb, out_gx, out_gz):
+    """SPH(2) weights; with ``out_gx`` not empty also the weights of eq. 10 with the given
+    ``L`` (:func:`grad1_rows`' second pass, the same arithmetic), in the first pass."""
+    grad = out_gx.shape[0] > 0
     M = np.empty((3, 3))
     Mi = np.empty((3, 3))
     Q = np.empty((3, 2))
@@ -283,6 +297,7 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
         a0 = indptr[i]
         # moments  m_ab = sum_k V_k a_ik b_ik Lgrad w_ik   (eq. 14), ab in {xx, zz, xz}
         mxx0 = mxx1 = mzz0 = mzz1 = mxz0 = mxz1 = 0.0
+        sgx = sgz = 0.0
         for p in range(a0, indptr[i + 1]):
             j = indices[p]
             k = p - a0
@@ -290,6 +305,15 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
                 KA[k] = 0.0
                 continue
             rx, rz, r, w, f = pair(kid, h, pos, i, j)
+            if grad:
+                vgx = vol[j] * f * rx
+                vgz = vol[j] * f * rz
+                ax = l00 * vgx + l01 * vgz
+                az = l10 * vgx + l11 * vgz
+                out_gx[p] = ax
+                out_gz[p] = az
+                sgx += ax
+                sgz += az
             gx = f * rx
             gz = f * rz
             tx = l00 * gx + l01 * gz
@@ -312,6 +336,9 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
             mzz1 += rz * rz * tz
             mxz0 += rx * rz * tx
             mxz1 += rx * rz * tz
+        if grad:
+            out_gx[diag[i]] = -sgx
+            out_gz[diag[i]] = -sgz
         # M_i = sum_j V_j kappa q p^T (eq. 12),  Q_i = sum_j V_j kappa q r^T
         M[:, :] = 0.0
         Q[:, :] = 0.0

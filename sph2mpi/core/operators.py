@@ -48,6 +48,7 @@ GRAD1_DET_MIN = 0.1
 GRAD1_MIN_NEIGHBORS = 6
 SPH2_COND_MAX = 1.0e3
 SPH2_MIN_NEIGHBORS = 8
+_NONE = np.empty(0)        # an output a row builder is not asked for
 
 
 @dataclass(frozen=True, eq=False)
@@ -233,8 +234,29 @@ def gradient1(st, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS, forc
     L = np.empty((n, 2, 2))
     fallback = np.empty(n, dtype=np.bool_)
     grad1_rows(*st._args(), *st._moment_args(), float(det_min), int(min_neighbors), force, dx, dz,
-                L, fallback)
+                L, fallback, _NONE)
     return Gradient(st.csr(dx), st.csr(dz), L, fallback)
+
+
+def proposed_set(st, force_fallback=None):
+    """:func:`gradient1`, :func:`sph2` and :func:`interpolation` (self excluded) of one stencil in
+    four passes over the pairs instead of six (the weights of eq. 10 are written by SPH(2)'s
+    first pass, the interpolation by eq. 10's): the same numbers, bit for bit
+    (tests/test_operators.py). Returns ``(Gradient, Hessian, interpolation matrix)``."""
+    n, nnz = st.nl.n_owned, st.nl.nnz
+    force = _force_mask(force_fallback, n)
+    L = np.empty((n, 2, 2))
+    fb1 = np.empty(n, dtype=np.bool_)
+    w = np.empty(nnz)
+    grad1_rows(*st._args(), *st._moment_args(), GRAD1_DET_MIN, GRAD1_MIN_NEIGHBORS, force,
+               _NONE, _NONE, L, fb1, w)
+    dx, dz, dxx, dzz, dxz = (np.empty(nnz) for _ in range(5))
+    cond = np.empty(n)
+    fb2 = np.empty(n, dtype=np.bool_)
+    sph2_rows(*st._args(), *st._moment_args(), L, force, SPH2_COND_MAX, SPH2_MIN_NEIGHBORS,
+              dxx, dzz, dxz, cond, fb2, dx, dz)
+    return (Gradient(st.csr(dx), st.csr(dz), L, fb1),
+            Hessian(st.csr(dxx), st.csr(dzz), st.csr(dxz), fb2, cond), st.csr(w))
 
 
 def corrected_gradient(st, phi, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS):
@@ -274,7 +296,7 @@ def sph2(st, grad1, cond_max=SPH2_COND_MAX, min_neighbors=SPH2_MIN_NEIGHBORS, fo
     cond = np.empty(n)
     fallback = np.empty(n, dtype=np.bool_)
     sph2_rows(*st._args(), *st._moment_args(), np.ascontiguousarray(grad1.L), force, float(cond_max),
-               int(min_neighbors), dxx, dzz, dxz, cond, fallback)
+               int(min_neighbors), dxx, dzz, dxz, cond, fallback, _NONE, _NONE)
     return Hessian(st.csr(dxx), st.csr(dzz), st.csr(dxz), fallback, cond)
 
 

@@ -110,13 +110,14 @@ def build(scheme, st, transform, x, z, splash=None):
     """
     if scheme not in SCHEMES:
         raise ValueError(f"unknown scheme {scheme!r}; known schemes: {', '.join(SCHEMES)}")
-    g1 = op.gradient1(st, force_fallback=splash)
     if scheme == "proposed":
-        hess = op.sph2(st, g1, force_fallback=splash)
+        g1, hess, interp = op.proposed_set(st, force_fallback=splash)
         press = g1
     else:
+        g1 = op.gradient1(st, force_fallback=splash)
         hess = op.espanol_revenga(st)
         press = op.sum_gradient(st)
+        interp = op.interpolation(st, include_self=False)
     alpha = transform.alpha(x)
     s = np.broadcast_to(transform.s(x, z), alpha.shape)
     c0 = np.broadcast_to(transform.c0(x, z), alpha.shape)
@@ -136,8 +137,7 @@ def build(scheme, st, transform, x, z, splash=None):
         row = st.nl.rows
         gx = st.csr(press.x.data + s[row] * press.z.data)
         gz = st.csr(alpha[row] * press.z.data)
-    return StepOperators(lap, gx, gz, dx, dz, op.interpolation(st, include_self=False), g1, hess,
-                         s, alpha)
+    return StepOperators(lap, gx, gz, dx, dz, interp, g1, hess, s, alpha)
 
 
 def _row_values(a):
