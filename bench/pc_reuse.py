@@ -1,78 +1,70 @@
-"""Reusing the BoomerAMG hierarchy over steps (issue 21): iterations, time and flow against the
-per-step rebuild, over a whole dam break (release, impact on the far wall, the run-up and fall).
+"""Reusing the BoomerAMG hierarchy over steps (issue 21): iterations, time and the flow against
+the per-step rebuild, over the Lobovsky dam break through its impact on the far wall.
 
-    ./run bench pc_reuse                    # dx = 3 mm to t = 0.28 s, every variant, one at a time
-    ./run bench pc_reuse --only k10_g2 k1   # some variants
-    ./run bench pc_reuse --report           # CSV and PNG from the saved rows
+    ./run bench pc_reuse --jobs 2           # every variant, cases/dambreak_lobovsky.yaml to 1 s
+    ./run bench pc_reuse --only k10_g2      # some variants
+    ./run bench pc_reuse --report           # CSV and PNG from the saved runs
 
-Scene: bench/step.py's dam break (column H x 2H, H = 0.12 m, tank 5H; OPS + DS + XSPH; GMRES +
-BoomerAMG to rtol 1e-6). A variant ``k{K}_g{G}`` runs with ``-ppe_pc_rebuild_every K
--ppe_pc_rebuild_growth G``: the hierarchy is rebuilt every K steps, and sooner when a solve took
-more than G times the iterations of the one that built it (G = 0: never sooner). Each variant runs
-in its own process, serially (one core), and reports per-step KSP iterations, the time of the
-KSP setup and solve, and the flow's front (largest fluid x) and the mean wall pressure on the far
-wall's lowest 0.1 H, sampled every 0.01 s: the flow's numbers must agree with ``k1_g0`` (the
-rebuild every step) within what a different solve to the same tolerance gives after an impact.
+A variant ``k{K}_g{G}`` runs the case (dx = 5 mm, 8904 particles, one process) with
+``-ppe_pc_rebuild_every K -ppe_pc_rebuild_growth G``: the hierarchy is rebuilt every K steps,
+and sooner when a solve took more than G times the iterations of the one that built it (and
+after every frame and particle reorder). ``k1_rtol1e-9`` rebuilds every step and solves ten times
+tighter than the case's 1e-8: how far another solve to tolerance moves this flow is the scale
+against which the reuse's differences are read (after the impact round-off grows to O(1),
+docs/performance.md). Reported per variant: steps, rebuilds, mean and largest KSP iterations,
+KSP setup and solve time per particle-step, wall time, and the RMS difference from ``k1_g0`` of
+the levels H1-H4 (over H = 0.3 m) and of the wall pressure P1 (over rho g H), sampled every 5 ms.
 
-Writes bench/results/pc_reuse.csv (one row per variant) and pc_reuse.png (iterations and flow
-over time).
+Writes bench/results/pc_reuse.csv (one row per variant) and pc_reuse.png (H2 and P1 over time).
 """
 
 import json
 import os
 import sys
 import tempfile
-import time
 
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 
-VARIANTS = {"k1_g0": (1, 0.0), "k5_g0": (5, 0.0), "k10_g0": (10, 0.0), "k20_g0": (20, 0.0),
-            "k50_g0": (50, 0.0), "k10_g2": (10, 2.0), "k20_g2": (20, 2.0), "k50_g2": (50, 2.0),
-            "k100_g1.5": (100, 1.5)}
-DX, H, END, SAMPLE = 0.003, 0.12, 0.28, 0.01
+VARIANTS = {"k1_g0": (1, 0.0, None), "k1_rtol1e-9": (1, 0.0, 1e-9), "k10_g2": (10, 2.0, None),
+            "k20_g2": (20, 2.0, None), "k50_g2": (50, 2.0, None)}
+CASE = os.path.join(ROOT, "cases", "dambreak_lobovsky.yaml")
+END, H, RHO_G_H = 1.0, 0.3, 1000.0 * 9.81 * 0.3
 RESULTS = os.path.join(HERE, "results")
 
 
 def one(name, runs_dir):
-    every, growth = VARIANTS[name]
+    every, growth, rtol = VARIANTS[name]
     import petsc4py
     petsc4py.init([sys.argv[0], "-ppe_pc_rebuild_every", str(every),
-                   "-ppe_pc_rebuild_growth", str(growth)])
-    import step as step_bench
-    from sph2mpi.core.particles import FLUID
+                   "-ppe_pc_rebuild_growth", str(growth)]
+                  + ([] if rtol is None else ["-ppe_ksp_rtol", str(rtol)]))
     from sph2mpi.parallel import profiling
     from sph2mpi.simulation import load_case
-    sim = load_case(step_bench.dam_break(DX, H, tempfile.mkdtemp()))
-    x_wall = 5 * H
-    rows, its, next_sample = [], [], 0.0
+    out_dir = os.path.join(runs_dir, name)
+    sim = load_case(CASE, overrides={"time": {"end": END}, "output": {"directory": out_dir}})
     profiling.reset()
-    t0 = time.perf_counter()
-    while sim.t < END - 1e-12:
-        info = sim.step(until=END)
-        its.append(info.ksp_iterations)
-        if sim.t >= next_sample - 1e-12:
-            next_sample += SAMPLE
-            P = sim.particles
-            f = P.kind[:P.n_owned] == FLUID
-            x, p = P.x[:P.n_owned][f], P.p[:P.n_owned][f]
-            near = (x[:, 0] > x_wall - 2 * DX) & (x[:, 1] < 0.1 * H)
-            rows.append([sim.t, float(x[:, 0].max()),
-                         float(p[near].mean()) if near.any() else 0.0, float(np.mean(its[-20:]))])
-    wall = time.perf_counter() - t0
+    summary = sim.run(quiet=True)
     sec = profiling.seconds()
     solver = sim._ensure_stepper().solver
+    ps = sim.n_particles * summary.steps
     out = {"variant": name, "rebuild_every": every, "rebuild_growth": growth,
-           "particles": sim.n_particles, "steps": len(its), "rebuilds": solver.rebuilds,
-           "mean_iterations": float(np.mean(its)), "max_iterations": int(np.max(its)),
-           "ksp_setup_s": sec.get("KSP setup", 0.0), "ksp_solve_s": sec.get("KSP solve", 0.0),
-           "wall_s": wall, "series": rows}
-    os.makedirs(runs_dir, exist_ok=True)
+           "rtol": rtol, "particles": sim.n_particles, "steps": summary.steps,
+           "rebuilds": solver.rebuilds, "mean_iterations": solver.total_iterations / solver.solves,
+           "ksp_setup_us": 1e6 * sec.get("KSP setup", 0.0) / ps,
+           "ksp_solve_us": 1e6 * sec.get("KSP solve", 0.0) / ps,
+           "wall_s": summary.wall_seconds, "gauges": out_dir}
     with open(os.path.join(runs_dir, name + ".json"), "w") as f:
         json.dump(out, f)
-    print(json.dumps({k: v for k, v in out.items() if k != "series"}))
+    print(json.dumps(out))
+
+
+def _gauges(run_dir):
+    from sph2mpi.io.gauges_csv import read_gauges
+    return read_gauges(run_dir)
 
 
 def report(runs_dir):
@@ -86,40 +78,40 @@ def report(runs_dir):
     if not rows:
         print(f"no runs in {runs_dir}")
         return
-    ref = rows.get("k1_g0")
-    fields = ["variant", "rebuild_every", "rebuild_growth", "particles", "steps", "rebuilds",
-              "mean_iterations", "max_iterations", "ksp_setup_us", "ksp_solve_us",
-              "ksp_us", "wall_us", "front_rms_diff_over_H", "wall_p_rms_diff_over_rhogH"]
+    series = {k: _gauges(r["gauges"]) for k, r in rows.items()}
+    ref = series.get("k1_g0")
+    fields = ["variant", "rebuild_every", "rebuild_growth", "ksp_rtol", "particles", "steps",
+              "rebuilds", "mean_iterations", "ksp_setup_us", "ksp_solve_us", "ksp_us", "wall_s",
+              "levels_rms_diff_over_H", "P1_rms_diff_over_rhogH"]
     with open(os.path.join(RESULTS, "pc_reuse.csv"), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(fields)
         for name, r in rows.items():
-            ps = r["particles"] * r["steps"] / 1e6
-            s, sr = np.array(r["series"]), np.array(ref["series"]) if ref else None
-            m = min(len(s), len(sr)) if ref else 0
-            dfront = np.sqrt(np.mean((s[:m, 1] - sr[:m, 1]) ** 2)) / H if m else np.nan
-            dp = np.sqrt(np.mean((s[:m, 2] - sr[:m, 2]) ** 2)) / (1000 * 9.81 * H) if m else np.nan
-            w.writerow([name, r["rebuild_every"], r["rebuild_growth"], r["particles"], r["steps"],
-                        r["rebuilds"], f"{r['mean_iterations']:.2f}", r["max_iterations"],
-                        f"{r['ksp_setup_s'] / ps:.3f}", f"{r['ksp_solve_s'] / ps:.3f}",
-                        f"{(r['ksp_setup_s'] + r['ksp_solve_s']) / ps:.3f}",
-                        f"{r['wall_s'] / ps:.3f}", f"{dfront:.4f}", f"{dp:.4f}"])
+            g = series[name]
+            dl = dp = float("nan")
+            if ref is not None:
+                m = min(len(g["time"]), len(ref["time"]))
+                dl = np.sqrt(np.nanmean([(g[k][:m] - ref[k][:m]) ** 2
+                                         for k in ("H1", "H2", "H3", "H4")])) / H
+                dp = np.sqrt(np.nanmean((g["P1"][:m] - ref["P1"][:m]) ** 2)) / RHO_G_H
+            w.writerow([name, r["rebuild_every"], r["rebuild_growth"], r["rtol"] or 1e-8,
+                        r["particles"], r["steps"], r["rebuilds"], f"{r['mean_iterations']:.2f}",
+                        f"{r['ksp_setup_us']:.3f}", f"{r['ksp_solve_us']:.3f}",
+                        f"{r['ksp_setup_us'] + r['ksp_solve_us']:.3f}", f"{r['wall_s']:.1f}",
+                        f"{dl:.4f}", f"{dp:.4f}"])
     print(open(os.path.join(RESULTS, "pc_reuse.csv")).read())
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    for name, r in rows.items():
-        s = np.array(r["series"])
-        ax[0].plot(s[:, 0], s[:, 3], label=name, lw=1)
-        ax[1].plot(s[:, 0], s[:, 1] / H, lw=1)
-        ax[2].plot(s[:, 0], s[:, 2] / (1000 * 9.81 * H), lw=1)
-    ax[0].set_ylabel("KSP iterations (mean of 20 steps)")
-    ax[1].set_ylabel("front x / H")
-    ax[2].set_ylabel("far-wall pressure (lowest 0.1 H) / rho g H")
-    ax[2].set_xlabel("t [s]")
-    ax[0].legend(fontsize=7, ncol=3)
-    ax[0].set_title(f"BoomerAMG reuse, dam break dx = {DX * 1e3:g} mm (bench/pc_reuse.py)")
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    for name, g in series.items():
+        ax[0].plot(g["time"], g["H2"] / H, label=name, lw=1)
+        ax[1].plot(g["time"], g["P1"] / RHO_G_H, lw=0.8)
+    ax[0].set_ylabel("H2 / H")
+    ax[1].set_ylabel("P1 / rho g H")
+    ax[1].set_xlabel("t [s]")
+    ax[0].legend(fontsize=8, ncol=3)
+    ax[0].set_title("BoomerAMG reuse, Lobovsky dam break dx = 5 mm (bench/pc_reuse.py)")
     fig.tight_layout()
     fig.savefig(os.path.join(RESULTS, "pc_reuse.png"), dpi=110)
     print(f"wrote {os.path.join(RESULTS, 'pc_reuse.csv')} and .png")

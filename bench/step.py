@@ -1,6 +1,8 @@
 """Time per ISPH step split by phase, on one core.
 
     ./run bench step                 # ~2e4 and ~1e5 particles; writes bench/results/step.csv/.png
+    ./run bench step --dx 0.0017142857142857143 0.0005 0.00017647058823529413 \
+        --out bench/results/step_sizes.csv          # 1.1e4, 1.2e5 and 9.5e5 particles
 
 Scene: a dam break (water column H x 2H in a tank 5H wide, released at rest), proposed scheme,
 OPS + DS + XSPH on, gamma = 0.01, PPE solved by GMRES + BoomerAMG to rtol 1e-6 (the issue's
@@ -9,12 +11,16 @@ reference setting). After 3 warm-up steps (numba is cached, PETSc/hypre set up o
 phase's own time): neighbours, free surface, operators (eq. 10, SPH(2), Shepard), predictor,
 pressure (the PPE rows), PPE assembly (PETSc AIJ from CSR), KSP setup (BoomerAMG hierarchy), KSP
 solve, correction, DS, XSPH, advection (with OPS and its own neighbour search), checks, and the
-rest (migration, halo, time step: outside the step's phases).
+rest (migration, halo, time step: outside the step's phases). Each size runs in a process of its
+own, which also reports the scene build time, the time to write one frame and its peak resident
+memory (``getrusage``: the whole process, Python, numba and PETSc included).
 """
 
 import argparse
 import csv
+import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -40,10 +46,15 @@ def dam_break(dx, H, tmp):
 
 
 def run(dx, H, steps):
+    """One size, in this process: ``(particles, s per step, phases, KSP iterations, extras)``,
+    extras the scene build time, one frame's output time and the peak resident memory."""
+    import resource
     from sph2mpi.parallel import profiling
     from sph2mpi.simulation import load_case
     with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
         sim = load_case(dam_break(dx, H, tmp))
+        build = time.perf_counter() - t0
         for _ in range(3):
             sim.step()
         profiling.reset()
@@ -52,9 +63,14 @@ def run(dx, H, steps):
         for _ in range(steps):
             its.append(sim.step().ksp_iterations)
         wall = time.perf_counter() - t0
-        out = {k: v / steps for k, v in profiling.seconds().items()}
+        out = {k: v / steps for k, v in profiling.seconds().items() if k != "reorder"}
         out["rest"] = wall / steps - sum(out.values())
-        return sim.particles.n, wall / steps, out, np.mean(its)
+        t0 = time.perf_counter()
+        sim.run(end=sim.t, quiet=True)          # one frame file (and the run's index files)
+        frame = time.perf_counter() - t0
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0
+        return sim.particles.n, wall / steps, out, float(np.mean(its)), {
+            "build_s": build, "frame_s": frame, "peak_rss_bytes": peak}
 
 
 def main(argv=None):
@@ -63,28 +79,45 @@ def main(argv=None):
     ap.add_argument("--H", type=float, default=0.12, help="water column width (height is 2H)")
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--out", default=os.path.join(HERE, "results", "step.csv"))
+    ap.add_argument("--one", type=float, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     import petsc4py
     petsc4py.init([sys.argv[0]])
     from sph2mpi.runtime import tune_malloc
     tune_malloc()
-    rows = [run(dx, args.H, args.steps) for dx in args.dx]
+    if args.one:
+        print(json.dumps(run(args.one, args.H, args.steps)))
+        return 0
+    rows = []
+    for dx in args.dx:                         # each size in a process of its own (its memory)
+        out = subprocess.run([sys.executable, os.path.abspath(__file__), "--one", repr(dx),
+                              "--H", repr(args.H), "--steps", str(args.steps)],
+                             capture_output=True, text=True, check=True).stdout
+        rows.append(json.loads(out.splitlines()[-1]))
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["particles", "phase", "seconds_per_step", "us_per_particle", "ksp_iterations",
-                    "particle_steps_per_second"])
-        for n, per_step, phases, its in rows:
+                    "particle_steps_per_second", "build_s", "frame_s", "peak_rss_MB",
+                    "peak_rss_kB_per_particle"])
+        for n, per_step, phases, its, ex in rows:
+            tail = [f"{ex['build_s']:.2f}", f"{ex['frame_s']:.3f}",
+                    f"{ex['peak_rss_bytes'] / 2 ** 20:.0f}", f"{ex['peak_rss_bytes'] / n / 1e3:.2f}"]
             for k, v in phases.items():
-                w.writerow([n, k, f"{v:.5f}", f"{1e6 * v / n:.3f}", f"{its:.1f}", f"{n / per_step:.4g}"])
+                w.writerow([n, k, f"{v:.5f}", f"{1e6 * v / n:.3f}", f"{its:.1f}",
+                            f"{n / per_step:.4g}"] + tail)
             w.writerow([n, "total", f"{per_step:.5f}", f"{1e6 * per_step / n:.3f}", f"{its:.1f}",
-                        f"{n / per_step:.4g}"])
+                        f"{n / per_step:.4g}"] + tail)
     print(f"{'phase (us/particle/step)':28s}" + "".join(f"{'N=' + str(r[0]):>14s}" for r in rows))
     for k in rows[0][2]:
-        print(f"{k:28s}" + "".join(f"{1e6 * r[2][k] / r[0]:14.3f}" for r in rows))
+        print(f"{k:28s}" + "".join(f"{1e6 * r[2].get(k, 0.0) / r[0]:14.3f}" for r in rows))
     print(f"{'total':28s}" + "".join(f"{1e6 * r[1] / r[0]:14.3f}" for r in rows))
     print(f"{'KSP iterations':28s}" + "".join(f"{r[3]:14.1f}" for r in rows))
     print(f"{'particle-steps/s':28s}" + "".join(f"{r[0] / r[1]:14.4g}" for r in rows))
+    print(f"{'scene build [s]':28s}" + "".join(f"{r[4]['build_s']:14.2f}" for r in rows))
+    print(f"{'one frame [s]':28s}" + "".join(f"{r[4]['frame_s']:14.3f}" for r in rows))
+    print(f"{'peak memory [kB/particle]':28s}"
+          + "".join(f"{r[4]['peak_rss_bytes'] / r[0] / 1e3:14.2f}" for r in rows))
     plot(rows, os.path.splitext(args.out)[0] + ".png")
     print(f"wrote {args.out}")
     return 0
