@@ -156,3 +156,15 @@ def test_preconditioner_reuse_and_its_options():
     with pytest.raises(SolverOptionsError, match=r"-t\d+_pc_rebuild_every must be an integer >= 1 "
                                                  r"\(got 'often'\)"):
         solver(pc_rebuild_every="often")
+
+
+def test_sort_rows_sorts_each_row_and_carries_the_values():
+    from sph2mpi.parallel.pressure_solver import sort_rows
+    rng = np.random.default_rng(5)
+    indptr = np.array([0, 5, 5, 12, 13])
+    cols = np.concatenate([rng.permutation(50)[:5], rng.permutation(50)[:7], [3]])
+    data = cols * 10.0 + 0.5
+    ip, c, d = sort_rows(indptr, cols, data)
+    for i in range(4):
+        row = slice(indptr[i], indptr[i + 1])
+        assert np.array_equal(c[row], np.sort(cols[row])) and np.array_equal(d[row], c[row] * 10 + 0.5)

@@ -75,17 +75,21 @@ def sort_rows(indptr, cols, data):
 @njit(cache=True)
 def _sort_rows(indptr, cols, data):
     for i in range(indptr.shape[0] - 1):
-        a = indptr[i]
-        for p in range(a + 1, indptr[i + 1]):
-            c = cols[p]
-            v = data[p]
-            q = p - 1
-            while q >= a and cols[q] > c:
-                cols[q + 1] = cols[q]
-                data[q + 1] = data[q]
-                q -= 1
-            cols[q + 1] = c
-            data[q + 1] = v
+        for p in range(indptr[i] + 1, indptr[i + 1]):
+            _insert_sorted(cols, data, indptr[i], p, cols[p], data[p])
+
+
+@njit(cache=True, inline="always")
+def _insert_sorted(cols, data, lo, hi, c, v):
+    """Put ``(c, v)`` at its place in ``cols[lo:hi + 1]`` (``cols[lo:hi]`` sorted), ``data``
+    moved alike: one step of an insertion sort."""
+    q = hi - 1
+    while q >= lo and cols[q] > c:
+        cols[q + 1] = cols[q]
+        data[q + 1] = data[q]
+        q -= 1
+    cols[q + 1] = c
+    data[q + 1] = v
 
 
 def _int():
@@ -120,16 +124,8 @@ def _split_rows(indptr, indices, data, n_owned, global_rows, di, dj, da, oi, oj,
                 dj[p] = j
                 da[p] = data[k]
                 p += 1
-            else:
-                g = global_rows[j]
-                v = data[k]
-                r = q - 1                      # insertion by global id (few ghost columns)
-                while r >= q0 and oj[r] > g:
-                    oj[r + 1] = oj[r]
-                    oa[r + 1] = oa[r]
-                    r -= 1
-                oj[r + 1] = g
-                oa[r + 1] = v
+            else:                              # by global id (a few ghost columns a row)
+                _insert_sorted(oj, oa, q0, q, global_rows[j], data[k])
                 q += 1
         di[i + 1] = p
         oi[i + 1] = q
