@@ -168,3 +168,24 @@ def test_sort_rows_sorts_each_row_and_carries_the_values():
     for i in range(4):
         row = slice(indptr[i], indptr[i + 1])
         assert np.array_equal(c[row], np.sort(cols[row])) and np.array_equal(d[row], c[row] * 10 + 0.5)
+
+
+def test_a_failed_solve_with_a_kept_preconditioner_is_solved_again_with_a_new_one():
+    """The hierarchy of a matrix whose Dirichlet rows then change by half a domain needs 76
+    iterations where a new one needs 5: with -ppe_ksp_max_it 20 the kept one fails, and the
+    solver solves again with a new one instead of stopping the run (one retry, two builds)."""
+    n = 40
+    pos, vol = jittered_lattice(n, n, 1.0 / n, jitter=0.25, seed=3)
+    st = stencil(pos, vol, 1.0 / n)
+    lap = op.sph2(st, op.gradient1(st)).laplacian().tocsr()
+    row = np.repeat(np.arange(len(pos)), np.diff(lap.indptr))
+    p_ex, f = exact(pos)
+    inner = interior(pos, 0.0, 1.0, st.kernel.support_radius(st.h))
+    ksp = solver(ksp_rtol="1e-8", ksp_max_it="20", pc_rebuild_every="100")
+    for mask in (inner, inner & (pos[:, 0] < 0.5)):
+        data = np.where(mask[row], lap.data, 0.0)
+        data[st.nl.diag[~mask]] = 1.0
+        p = ksp.solve(lap.indptr, lap.indices, data, np.where(mask, f, p_ex), np.zeros(len(pos)))
+    assert (ksp.retries, ksp.rebuilds) == (1, 2) and ksp.iterations <= 10
+    assert np.abs(p[~mask] - p_ex[~mask]).max() < 1e-8
+    ksp.destroy()

@@ -182,6 +182,7 @@ class PressureSolver:
         self.total_iterations = 0
         self.solves = 0
         self.rebuilds = 0              # solves that built the preconditioner
+        self.retries = 0               # failed solves with a kept one, solved again with a new one
         self._since_rebuild = None     # solves since then (None: the next one builds it)
         self._built_iterations = 0
 
@@ -280,19 +281,17 @@ class PressureSolver:
                 self.ksp.reset()
                 self._set_from_options()
                 self.invalidate()
-            reuse = self._reuse()
-            self.ksp.getPC().setReusePreconditioner(reuse)
             self.ksp.setOperators(A)
-            with phase("KSP setup"):
-                self.ksp.setUp()
-            with phase("KSP solve"):
-                self.ksp.solve(b, x)
-            reason = self.ksp.getConvergedReason()
-            self.iterations = self.ksp.getIterationNumber()
-            self.rebuilds += not reuse
-            self._since_rebuild = self._since_rebuild + 1 if reuse else 1
-            if not reuse:
-                self._built_iterations = self.iterations
+            reuse = self._reuse()
+            reason = self._solve_with(reuse, b, x, guess)
+            if reason < 0 and reuse:
+                # a kept preconditioner failed (the flow changed within its steps, as at an
+                # impact): the same solve again with a new one before giving up
+                self.retries += 1
+                self.ksp.reset()
+                self._set_from_options()
+                self.ksp.setOperators(A)
+                reason = self._solve_with(False, b, x, guess)
             self.residual = self.ksp.getResidualNorm()
             self.total_iterations += self.iterations
             self.solves += 1
@@ -308,6 +307,23 @@ class PressureSolver:
             A.destroy()
             b.destroy()
             x.destroy()
+
+    def _solve_with(self, reuse, b, x, guess):
+        """One KSP solve from ``guess``, keeping the preconditioner (``reuse``) or building a new
+        one; returns the converged reason."""
+        PETSc = petsc()
+        x.setArray(np.asarray(guess, dtype=PETSc.ScalarType))
+        self.ksp.getPC().setReusePreconditioner(reuse)
+        with phase("KSP setup"):
+            self.ksp.setUp()
+        with phase("KSP solve"):
+            self.ksp.solve(b, x)
+        self.iterations = self.ksp.getIterationNumber()
+        self.rebuilds += not reuse
+        self._since_rebuild = self._since_rebuild + 1 if reuse else 1
+        if not reuse:
+            self._built_iterations = self.iterations
+        return self.ksp.getConvergedReason()
 
     def _sizes_changed(self, n):
         changed = getattr(self, "_n_local", n) != n
