@@ -64,23 +64,6 @@ def pair_rows(kid, h, indptr, indices, diag, pos, vol, mode, out_a, out_b):
 
 
 @njit(cache=True)
-def indicator_rows(kid, h, indptr, indices, diag, pos, vol, d, nd):
-    w0, unused = w_dwdr(kid, 0.0, h)
-    for i in range(indptr.shape[0] - 1):
-        sd = 0.0
-        sn = vol[i] * w0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            if j == i:
-                continue
-            rx, rz, r, w, f = pair(kid, h, pos, i, j)
-            sd += vol[j] * f * r * r
-            sn += vol[j] * w
-        d[i] = sd
-        nd[i] = sn
-
-
-@njit(cache=True)
 def scan_rows(kid, h, indptr, indices, diag, pos, vol, fluid, rpos, s, alpha, cand, cmin, rnear,
                out):
     for i in range(indptr.shape[0] - 1):
@@ -120,51 +103,88 @@ def scan_rows(kid, h, indptr, indices, diag, pos, vol, fluid, rpos, s, alpha, ca
         out[i] = not covered
 
 
+@njit(cache=True, inline="always")
+def _moment_row(kid, h, indptr, indices, pos, vol, mpos, mmap, i, out_w, interp, sn):
+    """Row i's ``B_i`` (with the moment displacement ``d_ij``, = ``r_hat_ij`` for analysis
+    moments), ``div_hat r_hat`` and the number density from ``sn`` (the self term); with
+    ``interp`` the interpolation weights ``V_j w_ij`` into ``out_w``: one pass."""
+    b00 = 0.0
+    b01 = 0.0
+    b10 = 0.0
+    b11 = 0.0
+    sd = 0.0
+    for p in range(indptr[i], indptr[i + 1]):
+        j = indices[p]
+        if j == i:
+            continue
+        rx, rz, r, w, f = pair(kid, h, pos, i, j)
+        if interp:
+            out_w[p] = vol[j] * w
+        gx = vol[j] * f * rx
+        gz = vol[j] * f * rz
+        mx = mpos[j, 0] - mpos[i, 0]
+        mz = mmap[i, 0] * mx + mmap[i, 1] * (mpos[j, 1] - mpos[i, 1])
+        b00 += gx * mx
+        b01 += gx * mz
+        b10 += gz * mx
+        b11 += gz * mz
+        sd += vol[j] * f * r * r
+        sn += vol[j] * w
+    return b00, b01, b10, b11, sd, sn
+
+
+@njit(cache=True, inline="always")
+def _correction(b00, b01, b10, b11, nnb, forced, det_min, min_nb, L, fb, i):
+    """``L_i = B_i^-1`` into ``L[i]``, or ``I`` for a fallback row (flag into ``fb[i]``)."""
+    det = b00 * b11 - b01 * b10
+    if forced or nnb < min_nb or not det >= det_min:
+        fb[i] = True
+        l00, l01, l10, l11 = 1.0, 0.0, 0.0, 1.0
+    else:
+        fb[i] = False
+        l00, l01, l10, l11 = b11 / det, -b01 / det, -b10 / det, b00 / det
+    L[i, 0, 0] = l00
+    L[i, 0, 1] = l01
+    L[i, 1, 0] = l10
+    L[i, 1, 1] = l11
+    return l00, l01, l10, l11
+
+
+@njit(cache=True)
+def moment_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, B, d, nd, out_w):
+    """One pass for the free surface and the corrected operators: ``B_i`` into ``B`` (n, 4),
+    ``div_hat r_hat`` and the number density (self included) of the free surface, and the
+    interpolation weights (self excluded) of :func:`interp_rows`; the same numbers, bit for bit."""
+    w0, unused = w_dwdr(kid, 0.0, h)
+    for i in range(indptr.shape[0] - 1):
+        b00, b01, b10, b11, sd, sn = _moment_row(kid, h, indptr, indices, pos, vol, mpos, mmap,
+                                                 i, out_w, True, vol[i] * w0)
+        B[i, 0] = b00
+        B[i, 1] = b01
+        B[i, 2] = b10
+        B[i, 3] = b11
+        d[i] = sd
+        nd[i] = sn
+        out_w[diag[i]] = 0.0
+
+
+@njit(cache=True)
+def correction_rows(indptr, B, force, det_min, min_nb, L, fb):
+    """``L_i`` and the fallback flags of :func:`grad1_rows` from :func:`moment_rows`' ``B``."""
+    for i in range(indptr.shape[0] - 1):
+        _correction(B[i, 0], B[i, 1], B[i, 2], B[i, 3], indptr[i + 1] - indptr[i] - 1, force[i],
+                    det_min, min_nb, L, fb, i)
+
+
 @njit(cache=True)
 def grad1_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, det_min, min_nb, force,
-                out_x, out_z, L, fb, out_w):
-    """``L_i`` and the weights of eq. 10; with ``out_x`` empty only ``L_i`` and the fallback
-    flags (:func:`sph2_rows` then writes the weights); with ``out_w`` not empty also the
-    interpolation weights ``V_j w_ij`` (self excluded) of :func:`interp_rows`, same pass."""
-    interp = out_w.shape[0] > 0
-    weights = out_x.shape[0] > 0
+                out_x, out_z, L, fb):
+    """``L_i`` and the weights of eq. 10 (two passes)."""
     for i in range(indptr.shape[0] - 1):
-        b00 = 0.0
-        b01 = 0.0
-        b10 = 0.0
-        b11 = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            if j == i:
-                continue
-            rx, rz, r, w, f = pair(kid, h, pos, i, j)
-            if interp:
-                out_w[p] = vol[j] * w
-            gx = vol[j] * f * rx
-            gz = vol[j] * f * rz
-            # moment displacement d_ij (= r_hat_ij for analysis moments)
-            mx = mpos[j, 0] - mpos[i, 0]
-            mz = mmap[i, 0] * mx + mmap[i, 1] * (mpos[j, 1] - mpos[i, 1])
-            b00 += gx * mx
-            b01 += gx * mz
-            b10 += gz * mx
-            b11 += gz * mz
-        det = b00 * b11 - b01 * b10
-        nnb = indptr[i + 1] - indptr[i] - 1
-        if force[i] or nnb < min_nb or not det >= det_min:
-            fb[i] = True
-            l00, l01, l10, l11 = 1.0, 0.0, 0.0, 1.0
-        else:
-            fb[i] = False
-            l00, l01, l10, l11 = b11 / det, -b01 / det, -b10 / det, b00 / det
-        L[i, 0, 0] = l00
-        L[i, 0, 1] = l01
-        L[i, 1, 0] = l10
-        L[i, 1, 1] = l11
-        if interp:
-            out_w[diag[i]] = 0.0
-        if not weights:
-            continue
+        b00, b01, b10, b11, sd, sn = _moment_row(kid, h, indptr, indices, pos, vol, mpos, mmap,
+                                                 i, out_x, False, 0.0)
+        l00, l01, l10, l11 = _correction(b00, b01, b10, b11, indptr[i + 1] - indptr[i] - 1,
+                                         force[i], det_min, min_nb, L, fb, i)
         sx = 0.0
         sz = 0.0
         for p in range(indptr[i], indptr[i + 1]):

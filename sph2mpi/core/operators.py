@@ -35,14 +35,15 @@ Coincident particles (``|r_ij| < 1e-12 h``) are skipped in every sum, as their d
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 from sph2mpi.core.kernels import Kernel
 from sph2mpi.core.neighbours import NeighborList
-from sph2mpi.core.operator_rows import (er_rows, grad1_apply_rows, grad1_rows, indicator_rows,
-                                        interp_rows, kernel_sum_rows, pair_rows, scan_rows,
-                                        sph2_rows)
+from sph2mpi.core.operator_rows import (correction_rows, er_rows, grad1_apply_rows, grad1_rows,
+                                        interp_rows, kernel_sum_rows, moment_rows, pair_rows,
+                                        scan_rows, sph2_rows)
 
 GRAD1_DET_MIN = 0.1
 GRAD1_MIN_NEIGHBORS = 6
@@ -110,6 +111,16 @@ class Stencil:
     @property
     def shape(self):
         return (self.nl.n_owned, self.nl.n_total)
+
+    @cached_property
+    def first_pass(self):
+        """``(B, div_r, number_density, interp_data)`` of one pass over the pairs
+        (:func:`~sph2mpi.core.operator_rows.moment_rows`), made once: the free surface's
+        :func:`indicators` and :func:`proposed_set` both read it."""
+        n = self.nl.n_owned
+        B, d, nd, w = np.empty((n, 4)), np.empty(n), np.empty(n), np.empty(self.nl.nnz)
+        moment_rows(*self._args(), *self._moment_args(), B, d, nd, w)
+        return B, d, nd, w
 
     def csr(self, data):
         """A CSR matrix with this stencil's (shared, sorted) pattern and the given weights."""
@@ -234,22 +245,23 @@ def gradient1(st, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS, forc
     L = np.empty((n, 2, 2))
     fallback = np.empty(n, dtype=np.bool_)
     grad1_rows(*st._args(), *st._moment_args(), float(det_min), int(min_neighbors), force, dx, dz,
-                L, fallback, _NONE)
+                L, fallback)
     return Gradient(st.csr(dx), st.csr(dz), L, fallback)
 
 
 def proposed_set(st, force_fallback=None):
     """:func:`gradient1`, :func:`sph2` and :func:`interpolation` (self excluded) of one stencil in
-    four passes over the pairs instead of six (the weights of eq. 10 are written by SPH(2)'s
-    first pass, the interpolation by eq. 10's): the same numbers, bit for bit
-    (tests/test_operators.py). Returns ``(Gradient, Hessian, interpolation matrix)``."""
+    three passes over the pairs after the stencil's :attr:`Stencil.first_pass` (which the free
+    surface's :func:`indicators` made) instead of six: the weights of eq. 10 are written by
+    SPH(2)'s first pass, ``B_i`` and the interpolation come from the first pass. The same
+    numbers, bit for bit (tests/test_operators.py). Returns ``(Gradient, Hessian, interpolation
+    matrix)``."""
     n, nnz = st.nl.n_owned, st.nl.nnz
     force = _force_mask(force_fallback, n)
     L = np.empty((n, 2, 2))
     fb1 = np.empty(n, dtype=np.bool_)
-    w = np.empty(nnz)
-    grad1_rows(*st._args(), *st._moment_args(), GRAD1_DET_MIN, GRAD1_MIN_NEIGHBORS, force,
-               _NONE, _NONE, L, fb1, w)
+    B, unused, unused, w = st.first_pass
+    correction_rows(st.nl.indptr, B, force, GRAD1_DET_MIN, GRAD1_MIN_NEIGHBORS, L, fb1)
     dx, dz, dxx, dzz, dxz = (np.empty(nnz) for _ in range(5))
     cond = np.empty(n)
     fb2 = np.empty(n, dtype=np.bool_)
@@ -314,16 +326,13 @@ def espanol_revenga(st):
 
 
 def indicators(st):
-    """Free-surface indicators (METHOD.md §6.2, §5 step 2), one pass over the neighbour list.
+    """Free-surface indicators (METHOD.md §6.2, §5 step 2), from the stencil's first pass.
 
     Returns ``(div_r, number_density)``: the position divergence
     ``d_i = sum_j V_j r_ij . grad w_ij`` (2 in the interior, ~1.24 on a flat top row) and
     ``n_i = sum_j V_j w_ij + V_i W(0)`` (self included).
     """
-    n = st.nl.n_owned
-    d, nd = np.empty(n), np.empty(n)
-    indicator_rows(*st._args(), d, nd)
-    return d, nd
+    return st.first_pass[1], st.first_pass[2]
 
 
 def surface_scan(st, candidates, fluid, real_pos, s, alpha, cone=np.pi / 4):
