@@ -26,7 +26,7 @@ from sph2mpi.parallel.pressure_solver import PPEError, PressureSolver
 from sph2mpi.parallel.profiling import phase
 from sph2mpi.core.particles import FLUID, Particles, column_order
 from sph2mpi.scene.layout import Region, build_scene, column_weights
-from sph2mpi.scene.waves import SolitaryWave, StandingWave
+from sph2mpi.scene.waves import initial_wave
 
 
 
@@ -80,7 +80,7 @@ class Simulation:
         except ValueError as exc:
             raise CaseError(f"domain/resolution: {exc}") from None
         regions = [Region(r.x[0], r.x[1], r.level, tuple(r.velocity),
-                          _wave(r, case.transform.build_bottom(), case.physics.gravity),
+                          initial_wave(r, case.transform.build_bottom(), case.physics.gravity),
                           rows=r.wave.rows)
                    for r in case.fluid]
         try:
@@ -493,19 +493,6 @@ class Simulation:
                 f"KSP {info.ksp_iterations}  |v|max {info.max_speed:.2e} m/s  "
                 f"{rate:.3g} particle-steps/s  ETA {eta}"
                 + (f"  imbalance {100 * self.imbalance:.0f}%" if self.dec.size > 1 else ""))
-
-
-def _wave(region, bed, gravity):
-    """The region's initial wave over the bed (``Region.wave``), or None."""
-    w = region.wave
-    if w.kind == "none":
-        return None
-    if w.kind == "standing":
-        return StandingWave(H=w.height, wavelength=w.wavelength, x0=w.x0,
-                            d=region.level - float(bed.h(np.array([w.x0]))[0]),
-                            direction=w.direction, gravity=gravity)
-    return SolitaryWave(H=w.height, d=region.level - float(bed.h(np.array([w.x0]))[0]), x0=w.x0,
-                        bottom=bed, direction=w.direction, gravity=gravity, theory=w.theory)
 
 
 def _hms(seconds):

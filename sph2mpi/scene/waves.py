@@ -192,3 +192,16 @@ class SolitaryWave:
     def _level(self):
         """The still level: the bed at ``x0`` plus ``d``."""
         return float(self.bottom.h(np.array([self.x0]))[0]) + self.d
+
+
+def initial_wave(region, bed, gravity):
+    """A case region's initial wave (``fluid[i].wave``) over the bed, or None for ``none``."""
+    w = region.wave
+    if w.kind == "none":
+        return None
+    d = region.level - float(bed.h(np.array([w.x0]))[0])
+    if w.kind == "standing":
+        return StandingWave(H=w.height, wavelength=w.wavelength, x0=w.x0, d=d,
+                            direction=w.direction, gravity=gravity)
+    return SolitaryWave(H=w.height, d=d, x0=w.x0, bottom=bed, direction=w.direction,
+                        gravity=gravity, theory=w.theory)
