@@ -99,7 +99,7 @@ class Simulation:
         self._resume = None                     # the frame index a restart continues after, if own
         self.stepper = None
         self.last_info = None
-        self._reorder_due = True                # the layout's order: cell order at the first step
+        self._reorder_due = True                # column order from the first step
         self.imbalance = self.dec.imbalance(int(np.count_nonzero(self.particles.fluid)))
 
     # ------------------------------------------------------------------------------------------
@@ -264,7 +264,7 @@ class Simulation:
         both build a new PPE preconditioner at their next step (a restart starts with one)."""
         if self.stepper is not None:
             self.stepper.solver.invalidate()
-        self._reorder_due = True                # back in cell order at the next step, as a restart
+        self._reorder_due = True                # column order at the next step, as after a restart
         P = self.particles
         order = np.argsort(P.gid[:P.n_owned], kind="stable")
         if np.all(order[1:] > order[:-1]):

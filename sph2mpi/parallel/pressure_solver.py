@@ -5,8 +5,13 @@ command line can initialise it first with its own options (``petsc4py.init(argv)
 ``__main__``); nothing here runs at import.
 
 * The global matrix is a PETSc AIJ made in one call from the local CSR rows
-  (``Mat.createAIJWithArrays``: on one rank the arrays themselves, on several a copy), columns
-  as global row ids, sorted within each row; the right-hand side and solution are PETSc Vecs.
+  (``Mat.createAIJWithArrays``, which wraps the arrays: on several ranks the blocks of the owned
+  and of the ghost columns, :func:`split_rows`); the right-hand side and solution are PETSc Vecs.
+* BoomerAMG's hierarchy is kept for ``-ppe_pc_rebuild_every`` solves (this module's own option,
+  10 by default from the case), rebuilt sooner when a solve takes ``-ppe_pc_rebuild_growth`` times
+  the iterations of the one that built it, when the caller says the rows are other particles
+  (:meth:`PressureSolver.invalidate`), and, after a failed solve with a kept one, at once for a
+  second solve.
 * One KSP for the whole run, options prefix ``ppe_``: defaults come from the case's ``solver:``
   block and are written into the options database only where the command line did not set the
   same option, then ``setFromOptions`` runs once, so ``-ppe_ksp_type bcgs`` or
