@@ -18,7 +18,7 @@ of sph2mpi.parallel.profiling):
   reorders (the order a run kept before the column order: the frames sort by id and slab
   migration sorted by id every step); ``late_column`` restarts from it with the column order.
 
-Writes bench/results/locality.csv.
+Writes bench/results/locality.csv and .png (``--plot`` redraws the PNG from the CSV).
 """
 
 import argparse
@@ -97,7 +97,14 @@ def main(argv=None):
     ap.add_argument("--late-dx", type=float, default=0.0025)
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--out", default=os.path.join(HERE, "results", "locality.csv"))
+    ap.add_argument("--plot", action="store_true", help="only redraw the PNG from --out")
     args = ap.parse_args(argv)
+    if args.plot:
+        with open(args.out) as f:
+            rows = [{k: (v if k == "variant" else float(v)) for k, v in r.items()}
+                    for r in csv.DictReader(f)]
+        plot(rows, os.path.splitext(args.out)[0] + ".png")
+        return 0
     if args.one:
         one(args.one, args.steps, args.late, args.late_dx)
         return 0
@@ -119,8 +126,30 @@ def main(argv=None):
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()})
-    print(f"wrote {args.out}")
+    plot(rows, os.path.splitext(args.out)[0] + ".png")
+    print(f"wrote {args.out} and .png")
     return 0
+
+
+def plot(rows, path):
+    """Bars of each variant's phases (µs per particle-step), the rest of the step on top."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    for k, r in enumerate(rows):
+        bottom = 0.0
+        for i, ph in enumerate(PHASES + ("rest",)):
+            v = (r["us_per_particle_step"] - sum(r[p] for p in PHASES)) if ph == "rest" else r[ph]
+            ax.bar(k, v, bottom=bottom, color=f"C{i}", label=ph if k == 0 else None)
+            bottom += v
+    ax.set_xticks(range(len(rows)), [f"{r['variant']}\nN = {int(r['particles']):,}" for r in rows],
+                  fontsize=7)
+    ax.set_ylabel("µs per particle-step")
+    ax.set_title("memory order and the step (bench/locality.py)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
 
 
 if __name__ == "__main__":
