@@ -64,10 +64,16 @@ def test_direct_solve_with_preonly_lu():
     cols = np.concatenate([np.flatnonzero(A[i]) for i in range(n)]).astype(np.int32)
     data = np.concatenate([A[i][A[i] != 0] for i in range(n)])
     b = rng.normal(size=n)
-    s = solver(ksp_type="preonly", pc_type="lu")
+    s = solver(ksp_type="preonly", pc_type="lu", pc_rebuild_every="10")
     p = s.solve(indptr, cols, data, b, rng.normal(size=n))
     assert s.ksp_type == "preonly" and s.pc_type == "lu"
     np.testing.assert_allclose(p, np.linalg.solve(A, b), rtol=1e-12)
+    # a direct solve keeps no factorization: the next matrix is solved exactly, not with the old one
+    p = s.solve(indptr, cols, data * np.linspace(1, 2, len(data)), b, np.zeros(n))
+    A2 = np.zeros((n, n))
+    A2[np.repeat(np.arange(n), np.diff(indptr)), cols] = data * np.linspace(1, 2, len(data))
+    np.testing.assert_allclose(p, np.linalg.solve(A2, b), rtol=1e-12)
+    assert s.rebuilds == 2
 
 
 def test_options_reach_the_ksp_and_failures_are_reported():

@@ -202,6 +202,8 @@ class PressureSolver:
         self.rebuild_every = _own_option(self.ksp.getOptionsPrefix(), "pc_rebuild_every", int, 1)
         self.rebuild_growth = _own_option(self.ksp.getOptionsPrefix(), "pc_rebuild_growth",
                                           float, 0.0)
+        if self.ksp.getType() == "preonly":
+            self.rebuild_every = 1       # no iterations to correct a kept factorization with
 
     def invalidate(self):
         """Make the next solve rebuild the preconditioner: its rows are other particles now
