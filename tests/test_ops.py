@@ -57,7 +57,7 @@ def test_concentration_and_normals_without_matrices():
     (interpolation, self excluded, of 1; gradient1 applied to C) to round-off, including the
     rows that fall back to L = I (a thin, sparse strip) and with ghost columns."""
     from sph2mpi.core import operators as op
-    from sph2mpi.isph.shifting import Shifting, surface_normals
+    from sph2mpi.isph.shifting import Shifting, outward
     pos, vol = jittered_lattice(30, 12, 0.01, jitter=0.3, seed=4)
     pos = np.vstack(([[0.5, 0.5], [0.5 + 0.012, 0.5]], pos))          # a pair far from the rest
     vol = np.append([1e-4, 1e-4], vol)
@@ -71,5 +71,5 @@ def test_concentration_and_normals_without_matrices():
     ref = g1.apply(conc)
     got = op.corrected_gradient(st, conc)
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-11 * np.abs(ref).max())
-    np.testing.assert_allclose(ops.normals(conc)[:330], surface_normals(g1, conc), rtol=0,
+    np.testing.assert_allclose(ops.normals(conc)[:330], outward(g1.apply(conc)), rtol=0,
                                atol=1e-10)

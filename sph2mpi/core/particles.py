@@ -68,9 +68,9 @@ def column_order(x, gid, width):
     """The permutation that puts particles in memory locality order: by columns of ``width``
     (real x), bottom to top within a column (real z), by global id where both tie; the scene
     layout's own order. Neighbours then sit close in memory, which the operators' gathers and the
-    PPE's AMG setup need: a random order doubles the step's time; this order beats a Morton
-    order of cells by 9 % on the step bench, as the AMG smoother likes it best
-    (docs/performance.md). It depends only on the positions and ids, so a restart that reorders
+    PPE's AMG solve need: a random order nearly doubles the step's time (9.92 against 5.29 µs
+    per particle-step on the step bench); this order takes 10 % less than a Morton order of cells
+    (5.63 against 6.28), as the AMG smoother likes it best (docs/performance.md). It depends only on the positions and ids, so a restart that reorders
     the same state gets the same order."""
     if len(x) == 0:
         return np.zeros(0, dtype=np.int64)

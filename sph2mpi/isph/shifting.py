@@ -51,7 +51,7 @@ class Shifting:
 
     def normals(self, conc):
         """Outward normals of the owned rows (``conc`` refreshed on the ghosts), padded:
-        :func:`surface_normals` of :func:`~sph2mpi.core.operators.corrected_gradient`."""
+        :func:`outward` of :func:`~sph2mpi.core.operators.corrected_gradient` of ``conc``."""
         return padded(outward(corrected_gradient(self.st, conc)), self.st.nl.n_total)
 
     def shift(self, normal, surface, splash, fluid, speed_hat, dt, dx, cfg):
@@ -85,17 +85,9 @@ def taylor_velocity(grad1, v, shift):
     return out
 
 
-def surface_normals(grad1, conc):
-    """Outward unit normals ``n_i = -<grad C>^(1)_i / |.|`` (METHOD.md §7.1, DualSPHysics+ form).
-
-    ``conc`` is the concentration ``C_j = sum_k V_k w_jk`` on all columns (owned + ghosts); rows
-    with a vanishing gradient get a zero normal.
-    """
-    return outward(grad1.apply(conc))
-
-
 def outward(gC):
-    """``-gC / |gC|`` row by row (zero where ``gC`` vanishes)."""
+    """Outward unit normals ``n_i = -gC_i / |gC_i|`` (METHOD.md §7.1, DualSPHysics+ form) from
+    the corrected gradient of the concentration; zero where ``gC`` vanishes."""
     norm = np.linalg.norm(gC, axis=1)
     return np.where(norm[:, None] > 0, -gC / np.where(norm > 0, norm, 1.0)[:, None], 0.0)
 
@@ -107,7 +99,7 @@ def ops_shift(st, normal, surface, splash, movable, speed_hat, dt, dx, A=2.0, R=
     Parameters
     ----------
     st : stencil at the current positions.
-    normal : (n_total, 2) outward normals (:func:`surface_normals`, ghosts included).
+    normal : (n_total, 2) outward normals (:meth:`Shifting.normals`, ghosts included).
     surface, splash, movable : (n_total,) bool masks (free surface, splash, fluid).
     speed_hat : (n_owned,) analysis-space speed |v_hat|; dt, dx : step and spacing.
     A, R, n, max_shift : D = A h |v_hat| dt; tensile term R (w/W(dx))^n; limiter in units of dx.
