@@ -43,6 +43,8 @@ OLD = ["stabilisation.ds.walls=pair", "physics.bed_friction.kind=none"]
 #: the shipped cases' settings since: DS against the bed line, the smooth-bed log law
 NEW = ["stabilisation.ds.walls=plane", "physics.bed_friction.kind=log_law"]
 UNIFORM = ["transform.kind=bottom_fitted"]
+#: constant flat particles following the bed (add transform.alpha)
+ELLIPSOIDAL = ["transform.kind=bottom_fitted_ellipsoidal"]
 TO_50T = ["time.end=6.306"]                     # breaking: to t/T = 50, past the largest run-up
 
 #: name -> (case, --set pairs)
@@ -67,6 +69,18 @@ VARIANTS = {
     "br_uniform_dx1_dsplane_smooth": (BR, UNIFORM + TO_50T + NEW),
     "br_sigma8_dx2_dsplane_smooth": (BR, ["resolution.dx=0.02"] + TO_50T + NEW),
     "br_sigma16_dx1_dsplane_smooth": (BR, TO_50T + NEW),
+    # issue 19's savings (bench/runup_savings.py): uniform, constant-alpha and sigma particles with
+    # the shipped settings
+    "nb_uniform_dx4_dsplane_smooth": (NB, UNIFORM + ["resolution.dx=0.04"] + NEW),
+    "nb_uniform_dx2_dsplane_smooth": (NB, UNIFORM + ["resolution.dx=0.02"] + NEW),
+    "nb_uniform_dx1_dsplane_smooth": (NB, UNIFORM + ["resolution.dx=0.01"] + NEW),
+    "nb_ellipsoidal2_dx4_dsplane_smooth": (NB, ELLIPSOIDAL + ["transform.alpha=2",
+                                                             "resolution.dx=0.04"] + NEW),
+    "nb_ellipsoidal4_dx4_dsplane_smooth": (NB, ELLIPSOIDAL + ["transform.alpha=4",
+                                                             "resolution.dx=0.04"] + NEW),
+    "nb_sigma6_dx6_dsplane_smooth": (NB, ["resolution.dx=0.06", "transform.H_hat=0.36",
+                                          "transform.D_min=0.09"] + NEW),
+    "nb_sigma6_dx2_dsplane_smooth": (NB, ["transform.H_hat=0.12", "transform.D_min=0.03"] + NEW),
 }
 #: the lab's maximum run-up R/d for each case's H/d band, and the goals' centre
 LAB_BANDS = {NB: (0.018, 0.019, 0.076), BR: (0.27, 0.32, 0.53)}

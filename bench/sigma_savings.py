@@ -133,16 +133,25 @@ def _savings(rows):
                  key=lambda r: r["error_H"])
     if len(uni) < 2:
         return
-    le = np.log([r["error_H"] for r in uni])
     for r in rows:
         if r["kind"] != "sigma":
             continue
         for key in ("particles", "wall_s"):
-            lv = np.log([u[key] for u in uni])
-            need = float(np.exp(np.interp(np.log(r["error_H"]), le, lv))) \
-                if le[0] <= np.log(r["error_H"]) <= le[-1] else float("nan")
+            need = same_error(uni, "error_H", key, r["error_H"])
             r[f"uniform_{key}_same_error"] = need
             r[f"saving_{key}"] = need / r[key] if np.isfinite(need) else float("nan")
+
+
+def same_error(uniform, error_key, key, error):
+    """``key`` (particles, wall time) that the uniform runs need for ``error``: log-log
+    interpolation between the runs (sorted by error), nan outside their range of errors."""
+    uni = sorted((u for u in uniform if np.isfinite(u[error_key])), key=lambda u: u[error_key])
+    if len(uni) < 2 or not np.isfinite(error):
+        return float("nan")
+    le = np.log([u[error_key] for u in uni])
+    lv = np.log([u[key] for u in uni])
+    e = np.log(error)
+    return float(np.exp(np.interp(e, le, lv))) if le[0] <= e <= le[-1] else float("nan")
 
 
 def plot(rows, path):
