@@ -81,6 +81,11 @@ VARIANTS = {
     "nb_sigma6_dx6_dsplane_smooth": (NB, ["resolution.dx=0.06", "transform.H_hat=0.36",
                                           "transform.D_min=0.09"] + NEW),
     "nb_sigma6_dx2_dsplane_smooth": (NB, ["transform.H_hat=0.12", "transform.D_min=0.03"] + NEW),
+    # flat particles beyond alpha = 4: real vertical spacing 1-1.1 cm at every alpha
+    **{f"nb_ellipsoidal{a}_dx{d:g}_dsplane_smooth{sfx}":
+       (NB, ELLIPSOIDAL + [f"transform.alpha={a}", f"resolution.dx={d / 100:g}"] + NEW + scheme)
+       for a, d in ((6, 6), (8, 9), (12, 13.5), (16, 18))
+       for sfx, scheme in (("", []), ("_conventional", ["scheme=conventional"]))},
 }
 #: the lab's maximum run-up R/d for each case's H/d band, and the goals' centre
 LAB_BANDS = {NB: (0.018, 0.019, 0.076), BR: (0.27, 0.32, 0.53)}

@@ -12,7 +12,8 @@ the bed line, the smooth-bed log law: ``runup.NEW``); the runs are ``bench/runup
 one core each:
 
 * uniform particles (the bottom-fitted map, alpha = 1) at dx = 4, 2, 1 cm;
-* constant flat particles (bottom-fitted ellipsoidal, alpha = 2 and 4) at dx = 4 cm;
+* constant flat particles (bottom-fitted ellipsoidal): alpha = 2 and 4 at dx = 4 cm, and alpha =
+  6, 8, 12, 16 at dx = 6, 9, 13.5, 18 cm (real vertical spacing 1-1.1 cm);
 * sigma with N rows in every column deeper than 1.5 D_min (alpha <= 4): N = 6 at dx = 6, 4, 2 cm
   and N = 12 at 2 cm (the case).
 
@@ -47,6 +48,10 @@ SAVINGS = {
     "nb_uniform_dx1_dsplane_smooth": ("uniform", "dx 1 cm"),
     "nb_ellipsoidal2_dx4_dsplane_smooth": ("constant alpha", "alpha 2, dx 4 cm"),
     "nb_ellipsoidal4_dx4_dsplane_smooth": ("constant alpha", "alpha 4, dx 4 cm"),
+    "nb_ellipsoidal6_dx6_dsplane_smooth": ("constant alpha", "alpha 6, dx 6 cm"),
+    "nb_ellipsoidal8_dx9_dsplane_smooth": ("constant alpha", "alpha 8, dx 9 cm"),
+    "nb_ellipsoidal12_dx13.5_dsplane_smooth": ("constant alpha", "alpha 12, dx 13.5 cm"),
+    "nb_ellipsoidal16_dx18_dsplane_smooth": ("constant alpha", "alpha 16, dx 18 cm"),
     "nb_sigma6_dx6_dsplane_smooth": ("sigma", "N 6, dx 6 cm"),
     "nb_sigma6_dx4_dsplane_smooth": ("sigma", "N 6, dx 4 cm"),
     "nb_sigma6_dx2_dsplane_smooth": ("sigma", "N 6, dx 2 cm"),
