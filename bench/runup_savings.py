@@ -25,7 +25,8 @@ uniform the particles and wall time uniform runs need for the same error (log-lo
 between the uniform runs, ``sigma_savings.same_error``; nan outside their range), divided by the
 run's: the saving. Particles: fluid and wall dummies, as the run carries them; wall time: the
 time loop as the run reports it. Written: bench/results/runup_savings.csv, runup_savings.md and
-runup_savings.png.
+runup_savings.png; the .md also says how the runs with flat particles ended with either scheme
+(``STABILITY``: alpha 6-16, proposed and ``scheme: conventional``).
 """
 
 import argparse
@@ -56,6 +57,9 @@ SAVINGS = {
     "nb_sigma6_dx4_dsplane_smooth": ("sigma", "N 6, dx 4 cm"),
     "nb_sigma6_dx2_dsplane_smooth": ("sigma", "N 6, dx 2 cm"),
     "nb_sigma12_dx2_dsplane_smooth": ("sigma", "N 12, dx 2 cm"),
+    "nb_sigma6_dx4_amax8_dsplane_smooth": ("sigma", "N 6, dx 4 cm, alpha <= 8"),
+    "nb_sigma6_dx4_amax16_dsplane_smooth": ("sigma", "N 6, dx 4 cm, alpha <= 16"),
+    "nb_sigma12_dx2_amax8_dsplane_smooth": ("sigma", "N 12, dx 2 cm, alpha <= 8"),
 }
 ERRORS = {"profile": "profile RMSE / d vs analytic (t/T 35-70)",
           "lab": "profile RMSE / d vs lab (t/T 30-70)",
@@ -175,6 +179,26 @@ def table(rows, path):
                      f"{r['profile']:.4f} | {r['lab']:.4f} | {r['R_over_d']:.3f} | {same} |\n")
 
 
+#: flat particles on the wave, both schemes: how each run ended
+STABILITY = [f"nb_ellipsoidal{a}_dsplane_smooth{sfx}" for a in ("6_dx6", "8_dx9", "12_dx13.5", "16_dx18")
+             for sfx in ("", "_conventional")]
+
+
+def outcome(name):
+    """How the run ended, from its console log: "t/T = 75 (steps, wall)", the stop message, or
+    "not run"."""
+    import re
+    try:
+        text = open(os.path.join(runup.RUNS, name + ".log")).read()
+    except OSError:
+        return "not run"
+    stop = re.search(r"run stopped: (.*?)(?:; the state at failure|$)", text, re.M)
+    if stop:
+        return "stopped: " + stop[1]
+    done = re.search(r"\((\d+) steps, ([0-9.]+) s wall", text)
+    return f"t/T = 75 ({done[1]} steps, {float(done[2]):.0f} s)" if done else "running"
+
+
 def report():
     rows = rows_of_runs(list(SAVINGS))
     if not rows:
@@ -187,6 +211,10 @@ def report():
         w.writeheader()
         w.writerows(rows)
     table(rows, os.path.join(OUT, "runup_savings.md"))
+    with open(os.path.join(OUT, "runup_savings.md"), "a") as fh:
+        fh.write("\n| flat particles on the wave | how the run ended |\n|---|---|\n")
+        for name in STABILITY:
+            fh.write(f"| {name} | {outcome(name)} |\n")
     plot(rows, os.path.join(OUT, "runup_savings.png"))
     for r in rows:
         print(f"{r['variant']:38s} {r['particles']:6d} {r['wall_s']:7.0f} s  profile {r['profile']:.4f}"

@@ -66,6 +66,22 @@ def test_ellipsoidal_tank_at_rest(tmp_path, alpha, gamma, stabilised, vmax):
     assert e_off < 1e-3 and summary.max_speed < vmax, (e_off, summary.max_speed)
 
 
+def test_flat_particles_at_alpha_16_stay_at_rest(tmp_path):
+    """The shipped ellipsoidal tank (OPS + DS + XSPH) at alpha = 16, 0.6 mm real rows, 40 steps:
+    the proposed scheme keeps it at rest (measured over 1 s: offset-free 3.6e-10, max |v|
+    1.2e-12 m/s; bench/flat_particles.py). The conventional scheme fails there at step 1
+    (BoomerAMG's setup returns NaN) and at alpha = 6-12 within 14-150 steps, whatever dt."""
+    with open("cases/hydrostatic_ellipsoidal.yaml") as f:
+        case = yaml.safe_load(f)
+    case["output"]["directory"] = str(tmp_path)
+    case["transform"]["alpha"] = 16.0
+    sim = load_case(case)
+    summary = sim.run(max_steps=40, write=False, quiet=True)
+    e, e_off = errors(sim)
+    assert sim.particles.n_owned > 23000
+    assert e_off < 1e-8 and summary.max_speed < 1e-9, (e_off, summary.max_speed)
+
+
 def cosine_tank(tmp_path, R, **over):
     with open("cases/hydrostatic_cosine_bottom.yaml") as f:
         case = yaml.safe_load(f)
