@@ -64,7 +64,7 @@ SAVINGS = {
 ERRORS = {"profile": "profile RMSE / d vs analytic (t/T 35-70)",
           "lab": "profile RMSE / d vs lab (t/T 30-70)",
           "runup": "|R / R_lab - 1|"}
-STYLE = {"uniform": ("C0", "s-"), "constant alpha": ("C2", "^-"), "sigma": ("C3", "o-")}
+STYLE = {"uniform": ("C0", "s-"), "constant alpha": ("C2", "^"), "sigma": ("C3", "o-")}
 OUT = runup.OUT
 
 
@@ -136,7 +136,7 @@ def plot(rows, path):
     fig, axes = plt.subplots(len(ERRORS), 2, figsize=(11, 3.4 * len(ERRORS)))
     for i, (err, elabel) in enumerate(ERRORS.items()):
         for j, (key, xlabel) in enumerate((("particles", "particles (fluid + walls)"),
-                                           ("wall_s", "wall time [s], one core"))):
+                                           ("wall_s", "wall time [s], one core (the other one busy)"))):
             ax = axes[i, j]
             for fam, (colour, style) in STYLE.items():
                 rr = sorted((r for r in rows if r["family"] == fam), key=lambda r: r[key])

@@ -38,7 +38,7 @@ def current_over_sigma_bump(out, **over):
         "free_surface": {"pressure": "half_cell"},
         "stabilisation": {"gamma": 0.0, "ops": {"enabled": True}, "ds": {"enabled": True},
                           "xsph": {"enabled": True}},
-        "refinement": {"enabled": True},
+        "refinement": {"enabled": True, "split_above": 1.5, "merge_below": 0.6},
         "time": {"end": 0.3, "dt_max": 1.0e-3},
         "output": {"directory": str(out), "interval": 0.1,
                    "fields": ["position", "velocity", "pressure", "kind", "id", "volume"]},
