@@ -19,7 +19,8 @@ how it stopped, its steps, wall time and particle counts, the analysis volumes `
 (x > 5 m: fluid and wall particles within the kernel support, in analysis space) over the run, the
 front (the shoreline gauge) at 2, 4, ..., 12 s, and the gauges' RMSE against the uniform run at
 the same dx. Writes bench/results/flood_refinement.csv, flood_refinement_series.csv and
-flood_refinement.png.
+flood_refinement.png; rows of variants whose runs are not on disk stay as the last report left
+them (the PNG draws the runs on disk only).
 """
 
 import csv
@@ -150,12 +151,12 @@ def report(runs_dir):
                       **{f"{k}_rmse_vs_uniform_m": v for k, v in errs.items()},
                       "command": r["command"]})
     os.makedirs(RESULTS, exist_ok=True)
-    _write(os.path.join(RESULTS, "flood_refinement.csv"), table)
     series = [{"variant": n, "t_s": f"{row[0]:.3f}", "fluid": int(row[1]),
                "vhat_min": f"{row[2]:.3f}", "vhat_p1": f"{row[3]:.3f}", "vhat_p99": f"{row[4]:.3f}",
                "vhat_max": f"{row[5]:.3f}", "slope_neighbours_p5": f"{row[6]:.1f}",
                "slope_neighbours_mean": f"{row[7]:.2f}"} for n, s in stats.items() for row in s]
-    _write(os.path.join(RESULTS, "flood_refinement_series.csv"), series)
+    for name, rows_of in (("flood_refinement.csv", table), ("flood_refinement_series.csv", series)):
+        _write(os.path.join(RESULTS, name), kept_rows(os.path.join(RESULTS, name), rows_of))
     fig, ax = plt.subplots(2, 2, figsize=(12, 8))
     for name, s in stats.items():
         g = gauges[name]
@@ -177,6 +178,18 @@ def report(runs_dir):
     fig.savefig(os.path.join(RESULTS, "flood_refinement.png"), dpi=110)
     plt.close(fig)
     print(open(os.path.join(RESULTS, "flood_refinement.csv")).read())
+
+
+def kept_rows(path, rows):
+    """``rows`` after the rows of ``path`` (a previous report) whose variant has no run now: a
+    report from a partial re-run keeps the other variants' results (the PNG shows only the runs
+    on disk). Also keeps rows of renamed runs (e.g. ``sigma_refined_split1.5_dx2.5``)."""
+    if not os.path.exists(path):
+        return rows
+    fresh = {r["variant"] for r in rows}
+    with open(path, newline="") as f:
+        old = [r for r in csv.DictReader(f) if r["variant"] not in fresh]
+    return old + rows
 
 
 def _overrides(name):
