@@ -81,10 +81,9 @@ VARIANTS = {
     "nb_sigma6_dx6_dsplane_smooth": (NB, ["resolution.dx=0.06", "transform.H_hat=0.36",
                                           "transform.D_min=0.09"] + NEW),
     "nb_sigma6_dx2_dsplane_smooth": (NB, ["transform.H_hat=0.12", "transform.D_min=0.03"] + NEW),
-    # sigma to alpha = 8 and 16 over the shallow beach (D_min 3 and 1.5 cm)
+    # sigma to alpha = 8 over the shallow beach (D_min 3 cm; 1.5 cm, alpha 16, is refused since:
+    # docs/validation.md#flat-particles-beyond-alpha--4)
     "nb_sigma6_dx4_amax8_dsplane_smooth": (NB, ["resolution.dx=0.04", "transform.D_min=0.03"] + NEW),
-    "nb_sigma6_dx4_amax16_dsplane_smooth": (NB, ["resolution.dx=0.04", "transform.D_min=0.015"]
-                                            + NEW),
     "nb_sigma12_dx2_amax8_dsplane_smooth": (NB, ["transform.D_min=0.03"] + NEW),
     # flat particles beyond alpha = 4: real vertical spacing 1-1.1 cm at every alpha
     **{f"nb_ellipsoidal{a}_dx{d:g}_dsplane_smooth{sfx}":

@@ -15,7 +15,8 @@ one core each:
 * constant flat particles (bottom-fitted ellipsoidal): alpha = 2 and 4 at dx = 4 cm, and alpha =
   6, 8, 12, 16 at dx = 6, 9, 13.5, 18 cm (real vertical spacing 1-1.1 cm);
 * sigma with N rows in every column deeper than 1.5 D_min (alpha <= 4): N = 6 at dx = 6, 4, 2 cm
-  and N = 12 at 2 cm (the case).
+  and N = 12 at 2 cm (the case); and with D_min = 3 cm (alpha <= 8) N = 6 at 4 cm and N = 12 at
+  2 cm.
 
 Errors (``bench/runup.py``'s report): ``profile`` the RMSE of eta/d against the analytic solution
 (NTHMP BP1, ../shared/data/synolakis1987_bp1_analytic) at its wet points, averaged over
@@ -58,7 +59,6 @@ SAVINGS = {
     "nb_sigma6_dx2_dsplane_smooth": ("sigma", "N 6, dx 2 cm"),
     "nb_sigma12_dx2_dsplane_smooth": ("sigma", "N 12, dx 2 cm"),
     "nb_sigma6_dx4_amax8_dsplane_smooth": ("sigma", "N 6, dx 4 cm, alpha <= 8"),
-    "nb_sigma6_dx4_amax16_dsplane_smooth": ("sigma", "N 6, dx 4 cm, alpha <= 16"),
     "nb_sigma12_dx2_amax8_dsplane_smooth": ("sigma", "N 12, dx 2 cm, alpha <= 8"),
 }
 ERRORS = {"profile": "profile RMSE / d vs analytic (t/T 35-70)",

@@ -134,9 +134,10 @@ def test_solitary_wave_scene_carries_the_wave(tmp_path):
 
 
 @pytest.mark.parametrize("change, key, words", [
-    (lambda d: d["transform"]["bottom"].update(points=[[1.0, 0.0], [9.0, 0.55]]), "transform.H_hat",
-     ["reaches 5", "its cap D_min", "raise transform.D_min"]),
-    (lambda d: d["transform"].update(H_hat=0.5), "transform.H_hat", ["reaches 5", "alpha = 4"]),
+    (lambda d: (d["transform"]["bottom"].update(points=[[1.0, 0.0], [9.0, 0.55]]),
+                d["transform"].update(D_min=0.0125)), "transform.H_hat",
+     ["reaches 20", "its cap D_min", "raise transform.D_min"]),
+    (lambda d: d["transform"].update(H_hat=1.7), "transform.H_hat", ["reaches 17", "alpha = 8"]),
     (lambda d: d["transform"]["bottom"].update(points=[[1.0, 0.0], [1.5, 0.4]], smooth_width=0.05),
      "transform.bottom", ["s = alpha' z + beta'", "|s| = 1"]),
     (lambda d: d["fluid"][0].update(wave={"kind": "solitary", "height": 0.05}),

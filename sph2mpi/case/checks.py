@@ -11,10 +11,13 @@ import numpy as np
 from sph2mpi.case.errors import refuse
 from sph2mpi.scene.layout import estimate_particles
 
-#: the measured stability envelope the sigma map must stay in (README, "Stability at the extremes"):
-#: the proposed scheme's still ellipsoidal tank is stable to alpha = 4, the cosine bed to
-#: max |s| = max |h'| = 1.0 (R = 8 cm, Lx = 50 cm); both at t = 10 s (bench/paper_hydrostatics.py)
-SIGMA_ALPHA_MAX = 4.0
+#: the measured envelope the sigma map must stay in (docs/validation.md, "Flat particles beyond
+#: alpha = 4"): the proposed scheme's still ellipsoidal tank is stable to alpha = 16
+#: (bench/paper_hydrostatics.py, bench/flat_particles.py); the Synolakis run-up runs to its end on
+#: constant alpha 6-16 and on sigma to alpha 16, but sigma's run-up over the dry beach is right
+#: (R/d 0.079, lab 0.076) only to alpha = 8: at 16 it is 0.208 (bench/runup_savings.py); the
+#: cosine bed to max |s| = max |h'| = 1.0 (R = 8 cm, Lx = 50 cm) at t = 10 s
+SIGMA_ALPHA_MAX = 8.0
 SIGMA_SLOPE_MAX = 1.0
 #: memory of a run per particle [bytes]: 5.6 kB, measured (issue 21; bench/step.py, bench/results/step.csv)
 BYTES_PER_PARTICLE = 5.6e3
@@ -91,7 +94,7 @@ def _check_sigma(spec, domain, dx, regions):
         D = t.depth(xs[k])
         refuse("transform.H_hat", f"alpha = H_hat / D reaches {alpha[k]:.3g} at x = {xs[k]:g} m "
                f"(the map's depth D = {D:.4g} m{', its cap D_min' if D <= t.D_min else ''}); the "
-               f"measured stable range ends at alpha = {SIGMA_ALPHA_MAX:g}: lower H_hat below "
+               f"measured range ends at alpha = {SIGMA_ALPHA_MAX:g}: lower H_hat below "
                f"{SIGMA_ALPHA_MAX * D:.4g} m (fewer rows), raise transform.D_min or transform.eta0",
                got=spec.params["H_hat"])
     for i, region in enumerate(regions):
