@@ -43,17 +43,21 @@ OLD = ["stabilisation.ds.walls=pair", "physics.bed_friction.kind=none"]
 #: the shipped cases' settings since: DS against the bed line, the smooth-bed log law
 NEW = ["stabilisation.ds.walls=plane", "physics.bed_friction.kind=log_law"]
 UNIFORM = ["transform.kind=bottom_fitted"]
+#: the non-breaking case's sigma map before issue 19 raised the alpha bound (D_min 6 cm: alpha <= 4)
+AMAX4 = ["transform.D_min=0.06"]
 #: constant flat particles following the bed (add transform.alpha)
 ELLIPSOIDAL = ["transform.kind=bottom_fitted_ellipsoidal"]
 TO_50T = ["time.end=6.306"]                     # breaking: to t/T = 50, past the largest run-up
 
 #: name -> (case, --set pairs)
 VARIANTS = {
-    "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"] + OLD),
-    "nb_sigma6_dx4_xsph0.03": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.03"] + OLD),
-    "nb_sigma6_dx4_xsph0.01": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.01"] + OLD),
-    "nb_sigma12_dx2": (NB, OLD),
-    "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"] + OLD),
+    "nb_sigma6_dx4": (NB, ["resolution.dx=0.04"] + AMAX4 + OLD),
+    "nb_sigma6_dx4_xsph0.03": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.03"] + AMAX4
+                               + OLD),
+    "nb_sigma6_dx4_xsph0.01": (NB, ["resolution.dx=0.04", "stabilisation.xsph.epsilon=0.01"] + AMAX4
+                               + OLD),
+    "nb_sigma12_dx2": (NB, AMAX4 + OLD),
+    "nb_sigma24_dx1": (NB, ["resolution.dx=0.01"] + AMAX4 + OLD),
     "nb_uniform_dx1": (NB, UNIFORM + ["resolution.dx=0.01"] + OLD),
     "nb_uniform_dx2": (NB, UNIFORM + ["resolution.dx=0.02"] + OLD),
     "nb_ellipsoidal4_dx2": (NB, ["transform.kind=bottom_fitted_ellipsoidal", "transform.alpha=4"]
@@ -63,8 +67,8 @@ VARIANTS = {
     "br_sigma8_dx2": (BR, ["resolution.dx=0.02"] + OLD),
     "br_uniform_dx1_dsplane": (BR, UNIFORM + TO_50T + ["stabilisation.ds.walls=plane",
                                                        "physics.bed_friction.kind=none"]),
-    "nb_sigma6_dx4_dsplane_smooth": (NB, ["resolution.dx=0.04"] + NEW),
-    "nb_sigma12_dx2_dsplane_smooth": (NB, NEW),
+    "nb_sigma6_dx4_dsplane_smooth": (NB, ["resolution.dx=0.04"] + AMAX4 + NEW),
+    "nb_sigma12_dx2_dsplane_smooth": (NB, AMAX4 + NEW),
     "br_uniform_dx2_dsplane_smooth": (BR, UNIFORM + ["resolution.dx=0.02"] + NEW),
     "br_uniform_dx1_dsplane_smooth": (BR, UNIFORM + TO_50T + NEW),
     "br_sigma8_dx2_dsplane_smooth": (BR, ["resolution.dx=0.02"] + TO_50T + NEW),
@@ -84,7 +88,7 @@ VARIANTS = {
     # sigma to alpha = 8 over the shallow beach (D_min 3 cm; 1.5 cm, alpha 16, is refused since:
     # docs/validation.md#flat-particles-beyond-alpha--4)
     "nb_sigma6_dx4_amax8_dsplane_smooth": (NB, ["resolution.dx=0.04", "transform.D_min=0.03"] + NEW),
-    "nb_sigma12_dx2_amax8_dsplane_smooth": (NB, ["transform.D_min=0.03"] + NEW),
+    "nb_sigma12_dx2_amax8_dsplane_smooth": (NB, ["transform.D_min=0.03"] + NEW),   # the case
     # flat particles beyond alpha = 4: real vertical spacing 1-1.1 cm at every alpha
     **{f"nb_ellipsoidal{a}_dx{d:g}_dsplane_smooth{sfx}":
        (NB, ELLIPSOIDAL + [f"transform.alpha={a}", f"resolution.dx={d / 100:g}"] + NEW + scheme)

@@ -21,12 +21,14 @@ resolution:
   dx: 0.02                 # analysis (= horizontal) spacing [m]
 
 # Sigma particles: H_hat / dx = 12 rows in every column deeper than 1.5 D_min: vertical spacing
-# 2.5 cm offshore (alpha = 0.8), 6.25 mm (alpha = 4) where the beach is shallower than D_min.
+# 2.5 cm offshore (alpha = 0.8), 3.1 mm (alpha = 8) where the beach is shallower than D_min.
+# Measured (bench/runup_savings.py): R/d 0.079, profile RMSE 0.0025 d against the analytic
+# solution; with D_min = 6 cm (alpha <= 4) 0.069 and 0.0028 d.
 transform:
   kind: sigma
   eta0: 0.3                # still level [m] the map is fitted to
   H_hat: 0.24              # analysis height of the still water column [m]
-  D_min: 0.06              # the map's smallest depth [m] (alpha <= H_hat / D_min = 4)
+  D_min: 0.03              # the map's smallest depth [m] (alpha <= H_hat / D_min = 8, the bound)
   bottom:                  # bed z [m]: 0 offshore, rising 1 in 19.85 from the toe
     kind: piecewise_linear
     points: [[9.045, 0.0], [16.2, 0.36045]]
