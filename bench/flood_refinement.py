@@ -11,7 +11,8 @@ process of its own (its log in the run directory, the command in the CSV):
 * ``uniform``: the case as shipped (bottom-fitted, alpha = 1);
 * ``sigma``: the sigma map of the case's comment, ``eta0 = H_hat = 0.6 m, D_min = 0.15 m``
   (alpha 1 in the reservoir to 3 at the top of the slope);
-* ``sigma_refined``: the same with ``refinement.enabled`` (split above 1.5 dx^2, merge below 0.6).
+* ``sigma_refined``: the same with ``refinement.enabled`` (split above 1.5 dx^2, merge below 0.6);
+  ``sigma_refined13``, ``sigma_refined14``: split above 1.3 or 1.4 dx^2.
 
 The report (from the frames every 0.25 s and the gauges every 0.02 s): how far each run got and
 how it stopped, its steps, wall time and particle counts, the analysis volumes ``V_hat / dx^2``
@@ -42,19 +43,22 @@ RESULTS = os.path.join(HERE, "results")
 SIGMA = ["transform.kind=sigma", "transform.eta0=0.6", "transform.H_hat=0.6",
          "transform.D_min=0.15"]
 VARIANTS = ["uniform_dx5", "sigma_dx5", "sigma_refined_dx5", "uniform_dx2.5", "sigma_dx2.5",
-            "sigma_refined_dx2.5"]
+            "sigma_refined_dx2.5", "sigma_refined13_dx5", "sigma_refined13_dx2.5",
+            "sigma_refined14_dx5", "sigma_refined14_dx2.5"]
 FRONT_TIMES = (2.0, 4.0, 6.0, 8.0, 10.0, 12.0)
 SLOPE_X = 5.0
 
 
 def settings(name):
     """The ``--set`` items of a variant (module docstring)."""
-    m = re.fullmatch(r"(uniform|sigma|sigma_refined)_dx([\d.]+)", name)
-    out = [f"resolution.dx={float(m[2]) / 100:g}", f"name={name}"]
+    m = re.fullmatch(r"(uniform|sigma|sigma_refined)(\d\d)?_dx([\d.]+)", name)
+    out = [f"resolution.dx={float(m[3]) / 100:g}", f"name={name}"]
     if m[1] != "uniform":
         out += SIGMA
     if m[1] == "sigma_refined":
         out.append("refinement.enabled=true")
+        if m[2]:
+            out.append(f"refinement.split_above={int(m[2]) / 10:g}")
     return out
 
 
@@ -132,7 +136,7 @@ def report(runs_dir):
         s, g = stats[name], gauges[name]
         front = [float(np.interp(t, g["time"], g["shoreline_x"])) if t <= g["time"][-1] else np.nan
                  for t in FRONT_TIMES]
-        ref = gauges.get(re.sub(r"^sigma(_refined)?", "uniform", name))
+        ref = gauges.get(re.sub(r"^sigma(_refined\d*)?", "uniform", name))
         errs = {}
         for gname in ("G1", "G2", "G3", "G4", "G5"):
             if ref is not None and ref is not g:
