@@ -11,8 +11,8 @@ process of its own (its log in the run directory, the command in the CSV):
 * ``uniform``: the case as shipped (bottom-fitted, alpha = 1);
 * ``sigma``: the sigma map of the case's comment, ``eta0 = H_hat = 0.6 m, D_min = 0.15 m``
   (alpha 1 in the reservoir to 3 at the top of the slope);
-* ``sigma_refined``: the same with ``refinement.enabled`` (split above 1.5 dx^2, merge below 0.6);
-  ``sigma_refined13``, ``sigma_refined14``: split above 1.3 or 1.4 dx^2.
+* ``sigma_refinedBB``: the same with ``refinement.enabled``, split above BB / 10 dx^2 (13, 14: the
+  default since issue 19's second session, 15: the first one), merge below 0.6.
 
 The report (from the frames every 0.25 s and the gauges every 0.02 s): how far each run got and
 how it stopped, its steps, wall time and particle counts, the analysis volumes ``V_hat / dx^2``
@@ -42,9 +42,9 @@ CASE = os.path.join(ROOT, "cases", "flood_dry_slope.yaml")
 RESULTS = os.path.join(HERE, "results")
 SIGMA = ["transform.kind=sigma", "transform.eta0=0.6", "transform.H_hat=0.6",
          "transform.D_min=0.15"]
-VARIANTS = ["uniform_dx5", "sigma_dx5", "sigma_refined_dx5", "uniform_dx2.5", "sigma_dx2.5",
-            "sigma_refined_dx2.5", "sigma_refined13_dx5", "sigma_refined13_dx2.5",
-            "sigma_refined14_dx5", "sigma_refined14_dx2.5"]
+VARIANTS = ["uniform_dx5", "sigma_dx5", "sigma_refined15_dx5", "sigma_refined14_dx5",
+            "sigma_refined13_dx5", "uniform_dx2.5", "sigma_dx2.5", "sigma_refined15_dx2.5",
+            "sigma_refined14_dx2.5", "sigma_refined13_dx2.5"]
 FRONT_TIMES = (2.0, 4.0, 6.0, 8.0, 10.0, 12.0)
 SLOPE_X = 5.0
 

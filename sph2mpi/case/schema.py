@@ -385,7 +385,7 @@ class Parallel:
 class Refinement:
     enabled: Bool = key(False, "split and merge fluid particles to keep V_hat near dx^2 "
                         "(sph2mpi.isph.refinement); needs particle_mass: constant")
-    split_above: Real = key(1.5, "split a fluid particle whose V_hat exceeds this times dx^2", gt=1)
+    split_above: Real = key(1.4, "split a fluid particle whose V_hat exceeds this times dx^2", gt=1)
     merge_below: Real = key(0.6, "merge mutually nearest vertical pairs whose V_hat are both below "
                             "this times dx^2", gt=0, lt=1)
 
