@@ -1,7 +1,7 @@
 """Why flat particles stop being stable (issue 19): the first step's pressure equation of the still
 ellipsoidal tank at alpha = 1 ... 16, both schemes.
 
-    ./run bench flat_particles                       # alpha 1 2 2.5 3.5 4 6 8 12 16 (about 2 min)
+    ./run bench flat_particles                       # alpha 1 2 2.5 3.5 4 6 8 12 16 (minutes)
     ./run bench flat_particles --alphas 4 16
 
 For each alpha and scheme, cases/hydrostatic_ellipsoidal.yaml with ``transform.alpha`` set (the
