@@ -41,18 +41,24 @@ ROOT = os.path.dirname(HERE)
 OUT = os.path.join(HERE, "results", "flat_particles_ppe.csv")
 
 
+def tank_case(alpha, scheme, name, outdir):
+    """cases/hydrostatic_ellipsoidal.yaml as a dict, at ``alpha`` with ``scheme``."""
+    import yaml
+    with open(os.path.join(ROOT, "cases", "hydrostatic_ellipsoidal.yaml")) as f:
+        case = yaml.safe_load(f)
+    case.update(scheme=scheme, name=name)
+    case["transform"]["alpha"] = alpha
+    case["output"]["directory"] = outdir
+    return case
+
+
 def first_step(alpha, scheme, outdir):
     """(rows, wrong_sign, kick, ksp iterations, message) of the first step."""
-    import yaml
     from sph2mpi.io import diagnostics
     from sph2mpi.isph import pressure
     from sph2mpi.parallel.pressure_solver import PPEError
     from sph2mpi.simulation import load_case
-    with open(os.path.join(ROOT, "cases", "hydrostatic_ellipsoidal.yaml")) as f:
-        case = yaml.safe_load(f)
-    case.update(scheme=scheme, name=f"flat_alpha{alpha:g}_{scheme}")
-    case["transform"]["alpha"] = alpha
-    case["output"]["directory"] = outdir
+    case = tank_case(alpha, scheme, f"flat_alpha{alpha:g}_{scheme}", outdir)
     seen = []
     assemble = pressure.assemble
 
@@ -87,16 +93,12 @@ def first_step(alpha, scheme, outdir):
 def failure_step(alpha, scheme, dt, end, outdir):
     """(steps, t, message) where the still tank at ``alpha`` fails with a fixed ``dt``, or the
     steps to ``end`` and ""."""
-    import yaml
     from sph2mpi.isph.step import UnstableRun
     from sph2mpi.parallel.pressure_solver import PPEError
     from sph2mpi.simulation import load_case
-    with open(os.path.join(ROOT, "cases", "hydrostatic_ellipsoidal.yaml")) as f:
-        case = yaml.safe_load(f)
-    case.update(scheme=scheme, name=f"flat_alpha{alpha:g}_{scheme}_dt{dt:g}")
-    case["transform"]["alpha"] = alpha
+    case = tank_case(alpha, scheme, f"flat_alpha{alpha:g}_{scheme}_dt{dt:g}", outdir)
     case["time"].update(end=end, dt_max=dt, fixed_dt=True)
-    case["output"].update(directory=outdir, interval=end)
+    case["output"]["interval"] = end
     sim = load_case(case)
     try:
         sim.run(quiet=True)

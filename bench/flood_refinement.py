@@ -11,8 +11,8 @@ process of its own (its log in the run directory, the command in the CSV):
 * ``uniform``: the case as shipped (bottom-fitted, alpha = 1);
 * ``sigma``: the sigma map of the case's comment, ``eta0 = H_hat = 0.6 m, D_min = 0.15 m``
   (alpha 1 in the reservoir to 3 at the top of the slope);
-* ``sigma_refinedBB``: the same with ``refinement.enabled``, split above BB / 10 dx^2 (13, 14: the
-  default since issue 19's second session, 15: the first one), merge below 0.6.
+* ``sigma_refinedBB``: the same with ``refinement.enabled``, split above BB / 10 dx^2 (14: the
+  default since issue 19's second session; 15: the first default; 13: tried), merge below 0.6.
 
 The report (from the frames every 0.25 s and the gauges every 0.02 s): how far each run got and
 how it stopped, its steps, wall time and particle counts, the analysis volumes ``V_hat / dx^2``
@@ -187,7 +187,7 @@ def report(runs_dir):
 def kept_rows(path, rows):
     """``rows`` after the rows of ``path`` (a previous report) whose variant has no run now: a
     report from a partial re-run keeps the other variants' results (the PNG shows only the runs
-    on disk). Also keeps rows of renamed runs (e.g. ``sigma_refined_split1.5_dx2.5``)."""
+    on disk)."""
     if not os.path.exists(path):
         return rows
     fresh = {r["variant"] for r in rows}

@@ -129,10 +129,7 @@ def savings(rows):
 
 
 def _savings(rows):
-    uni = sorted((r for r in rows if r["kind"] == "uniform" and r["tag"] != "reference"),
-                 key=lambda r: r["error_H"])
-    if len(uni) < 2:
-        return
+    uni = [r for r in rows if r["kind"] == "uniform" and r["tag"] != "reference"]
     for r in rows:
         if r["kind"] != "sigma":
             continue
