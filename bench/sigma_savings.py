@@ -15,7 +15,9 @@ slope onto a 0.1 m shelf), to ``--end`` (4 s: the crest reaches the shelf's end)
   horizontal spacing ``--sigma-dx`` (1 and 2 cm): real vertical spacing ``D / N``; at 1 cm coarser
   than dx in the 0.2 m deep part for N < 20 and finer than the uniform runs' on the shelf, at 2 cm
   flat particles (alpha = N dx / D > 1) except N = 8 in the deep part. A combination the map
-  cannot hold (alpha above 4 on the 0.1 m shelf: N = 24 at 2 cm) is reported and not run.
+  cannot hold (alpha above 4 on the 0.1 m shelf: N = 24 at 2 cm) is reported and not run. With
+  ``--ds-stretch none column`` each sigma run is made with either DS metric
+  (``stabilisation.ds.stretch``; the tags of ``column`` end in ``_stretch``).
 
 Wave layouts (``--layouts``, ``fluid[0].wave.rows``; default ``displaced``, the case's): ``fill``
 (rows of dx up to the wave's surface; the first runs' layout, worse at every resolution:
@@ -75,11 +77,12 @@ def uniform_case(dx, end, layout="fill"):
     return case
 
 
-def sigma_case(dx, rows, end, layout="fill"):
+def sigma_case(dx, rows, end, layout="fill", stretch="none"):
     case = base_case(end, layout)
     case["transform"]["H_hat"] = rows * dx
     case["resolution"]["dx"] = dx
     case["time"]["dt_max"] = 0.05 * dx
+    case["stabilisation"]["ds"]["stretch"] = stretch
     return case
 
 
@@ -92,15 +95,16 @@ def jobs(args):
         sfx = "" if lay == "fill" else f"_{lay}"
         out += [(f"uniform_dx{100 * dx:g}cm{sfx}", "uniform", dx, None, lay,
                  uniform_case(dx, args.end, lay)) for dx in args.uniform_dx]
-        for dx in args.sigma_dx:
-            for n in args.rows:
-                tag, case = f"sigma_N{n}_dx{100 * dx:g}cm{sfx}", sigma_case(dx, n, args.end, lay)
-                try:
-                    parse_case(case)
-                except CaseError as exc:          # e.g. alpha above the cap on the shelf
-                    print(f"[sigma_savings] {tag}: not run: {exc}")
-                    continue
-                out.append((tag, "sigma", dx, n, lay, case))
+        for dx, n, stretch in ((dx, n, st) for dx in args.sigma_dx for n in args.rows
+                               for st in args.ds_stretch):
+            tag = f"sigma_N{n}_dx{100 * dx:g}cm{sfx}" + ("" if stretch == "none" else "_stretch")
+            case = sigma_case(dx, n, args.end, lay, stretch)
+            try:
+                parse_case(case)
+            except CaseError as exc:          # e.g. alpha above the cap on the shelf
+                print(f"[sigma_savings] {tag}: not run: {exc}")
+                continue
+            out.append((tag, "sigma", dx, n, lay, case))
     return out
 
 
@@ -220,6 +224,9 @@ def main(argv=None):
     ap.add_argument("--rows", type=int, nargs="+", default=[8, 12, 16, 24])
     ap.add_argument("--layouts", nargs="+", default=["displaced"],
                     choices=list(LAYOUT_LINES), help="wave row layouts (fluid[0].wave.rows)")
+    ap.add_argument("--ds-stretch", nargs="+", default=["none"], choices=["none", "column"],
+                    help="DS metrics of the sigma runs (stabilisation.ds.stretch; tags of "
+                         "'column' end in _stretch)")
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--fresh", action="store_true", help="run every point again")
     ap.add_argument("--report", action="store_true", help="run nothing; tables from finished runs")
@@ -251,6 +258,7 @@ def main(argv=None):
         g = gauges(os.path.join(args.runs, r["tag"]), "sigma_solitary_wave")
         r["error_H"], per = gauge_error(g, g_ref, names)
         r.update({f"error_{n}_H": e for n, e in zip(names, per)})
+        r.update({f"crest_{n}_m": float(np.nanmax(g[n])) for n in ("G4", "G5")})
     savings(rows)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))

@@ -240,6 +240,59 @@ def test_ds_wall_planes_replace_the_dummy_pairs():
     np.testing.assert_allclose(push, ref, rtol=1e-12, atol=1e-12)
 
 
+def test_ds_in_the_column_stretch_metric():
+    """``ds.stretch: column``: DS acts where r_M = sqrt((l_ij r_x)^2 + (r_z / l_ij)^2) < d_ij and
+    restores d_ij |r| / r_M along the pair (numpy reference), conserving a fluid pair's momentum;
+    lambda = 1 is the plain DS."""
+    pos, vol = jittered_lattice(8, 8, 0.01, jitter=0.45, seed=2)
+    st = stencil(pos, vol, 0.01)
+    mass = np.random.default_rng(1).uniform(0.9, 1.1, len(pos))
+    movable = np.ones(len(pos), dtype=bool)
+    lam = np.random.default_rng(2).uniform(1 / 1.5, 1.5, len(pos))
+    got = ds_velocity(st, mass, movable, 0.008, 1e-3, stretch=lam)
+    i, j = st.nl.pairs()
+    keep = i != j
+    i, j = i[keep], j[keep]
+    rij = pos[j] - pos[i]
+    r = np.linalg.norm(rij, axis=1)
+    l_ij = 0.5 * (lam[i] + lam[j])
+    r_m = np.hypot(l_ij * rij[:, 0], rij[:, 1] / l_ij)
+    d_eff = 0.008 * r / r_m
+    close = r < d_eff
+    ref = np.zeros_like(got)
+    share = mass[j] / (mass[i] + mass[j])
+    np.add.at(ref, i[close], -(share * (d_eff - r) / 1e-3 / r)[close, None] * rij[close])
+    assert close.sum() > 5 and (close != (r < 0.008)).any()        # the metric matters here
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(np.sum(mass[:, None] * got, axis=0), 0.0, atol=1e-12)
+    plain = ds_velocity(st, mass, movable, 0.008, 1e-3)
+    np.testing.assert_allclose(ds_velocity(st, mass, movable, 0.008, 1e-3,
+                                           stretch=np.ones(len(pos))), plain, rtol=1e-13, atol=1e-16)
+
+
+def test_column_stretch_reads_the_columns_height():
+    """A sigma lattice of N = 6 rows stretched by lambda(x) (a crest) gives back lambda at every
+    owned particle, clipped to [1/1.5, 1.5], and 1 where the map is blended (the shore)."""
+    from sph2mpi.core.transforms import make_transform
+    from sph2mpi.isph.stabilisation import column_stretch
+    dx, n_rows = 0.01, 6
+    sig = make_transform("sigma", bottom={"kind": "flat", "z0": 0.0}, eta0=0.1,
+                         H_hat=n_rows * dx, D_min=0.02)
+    xs = (np.arange(200) + 0.5) * dx
+    lam = 1.0 + 0.3 * np.exp(-((xs - 1.0) / 0.3) ** 2) - 0.1 * np.exp(-((xs - 0.4) / 0.1) ** 2)
+    lam[150:] = 1.8                                     # beyond the clip
+    X, K = np.meshgrid(xs, np.arange(n_rows) + 0.5)
+    pos = np.column_stack((X.ravel(), (K * dx * np.interp(X, xs, lam)).ravel()))
+    fluid = np.ones(len(pos), dtype=bool)
+    got = column_stretch(pos, fluid, len(pos) - 12, sig, 0.0, dx)
+    want = np.clip(np.interp(pos[:, 0], xs, lam), 1 / 1.5, 1.5)
+    np.testing.assert_allclose(got[:-12], want[:-12], rtol=1e-12)
+    np.testing.assert_array_equal(got[-12:], 1.0)       # ghost rows: left to the refresh
+    shore = make_transform("sigma", bottom={"kind": "flat", "z0": 0.085},
+                           eta0=0.1, H_hat=n_rows * dx, D_min=0.02)      # D = 1.5 cm < 3 cm
+    np.testing.assert_array_equal(column_stretch(pos, fluid, len(pos), shore, 0.0, dx), 1.0)
+
+
 @pytest.mark.parametrize("field, value, words", [
     ("v", 1e3, "velocity above the bound at step 7, t = 0.125 s"),
     ("v", np.nan, "non-finite state at step 7, t = 0.125 s"),

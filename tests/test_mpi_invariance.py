@@ -61,6 +61,21 @@ def current_over_sigma_bump(tmp):
                                                       "merge_below": 0.59})
 
 
+def current_over_sigma_bump_stretch(tmp):
+    """The current without refinement, DS in the column stretch's metric (``ds.stretch:
+    column``): each particle's stretch reads its column's top across slab edges."""
+    return scenes.current_over_sigma_bump(tmp, solver={"ksp_rtol": 1e-13, "ksp_atol": 1e-12},
+                                          refinement={"enabled": False},
+                                          stabilisation={"gamma": 0.0, "ops": {"enabled": True},
+                                                         "ds": {"enabled": True,
+                                                                "stretch": "column"},
+                                                         "xsph": {"enabled": True}})
+
+
+#: the cases whose velocities and pressures are held to FIELDS_RTOL (the impulsive current)
+CURRENTS = (current_over_sigma_bump, current_over_sigma_bump_stretch)
+
+
 def run(case, comm, steps, check_ownership=False):
     sim = load_case(case, comm=comm)
     n0 = sim.n_particles
@@ -89,7 +104,8 @@ def compare(par, ser, fields_rtol=RTOL):
                                          (dam_over_bump_ops_velocity, 150),
                                          (dam_over_bump_impermeable, 150),
                                          (dam_over_bump_dynamic, 150),
-                                         (current_over_sigma_bump, 100)])
+                                         (current_over_sigma_bump, 100),
+                                         (current_over_sigma_bump_stretch, 60)])
 def test_rank_count_invariance(comm, tmp_path_factory, make, steps):
     from mpi4py import MPI
     tmp = comm.bcast(str(tmp_path_factory.mktemp("inv")) if comm.rank == 0 else None)
@@ -103,7 +119,7 @@ def test_rank_count_invariance(comm, tmp_path_factory, make, steps):
         assert (serial.splits, serial.merges) == (sim.splits, sim.merges)
         if make is current_over_sigma_bump:
             assert sim.splits > 40 and sim.merges > 4     # measured: 57 and 8
-        compare(par, ser, FIELDS_RTOL if make is current_over_sigma_bump else RTOL)
+        compare(par, ser, FIELDS_RTOL if make in CURRENTS else RTOL)
     comm.Barrier()
 
 

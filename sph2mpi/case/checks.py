@@ -58,6 +58,10 @@ def check_case(case):
     if case.refinement.enabled and case.particle_mass != "constant":
         refuse("refinement.enabled", "splitting and merging keep each particle's mass; needs "
                "particle_mass: constant", got=True)
+    ds = case.stabilisation.ds
+    if ds.enabled and ds.stretch == "column" and case.transform.kind != "sigma":
+        refuse("stabilisation.ds.stretch", "'column' measures the stretch of sigma's columns; "
+               f"needs transform.kind: sigma (here {case.transform.kind}), or use 'none'", got="column")
     if case.transform.kind == "sigma":
         _check_sigma(case.transform, d, dx, case.fluid)
     for i, gauge in enumerate(case.output.gauges):

@@ -30,7 +30,7 @@ from sph2mpi.isph.boundaries import WALL_SOURCES
 from sph2mpi.isph.free_surface import SURFACE_PRESSURES
 from sph2mpi.isph.bed_friction import BED_FRICTION
 from sph2mpi.isph.schemes import MOMENTS, SCHEMES
-from sph2mpi.isph.stabilisation import DS_WALLS, XSPH_CORRECTIONS, XSPH_TARGETS, XSPH_WALLS
+from sph2mpi.isph.stabilisation import DS_STRETCHES, DS_WALLS, XSPH_CORRECTIONS, XSPH_TARGETS, XSPH_WALLS
 from sph2mpi.scene.layout import ROW_LAYOUTS
 from sph2mpi.scene.waves import SOLITARY_THEORIES, WAVES
 
@@ -306,6 +306,9 @@ class DS:
     d_ds: Real = key(0.8, "minimum pair distance restored [dx]", gt=0, lt=1)
     walls: one_of(DS_WALLS) = key("pair", "what DS keeps fluid particles from: each wall dummy "
                                   "(pair direction), or the wall line (no bed friction)", title="DS walls")
+    stretch: one_of(DS_STRETCHES) = key("none", "the pair distance in the plain metric, or in the "
+                                        "metric of the water column's stretch (sigma only)",
+                                        title="DS stretch")
 
 
 @section

@@ -30,6 +30,22 @@ the uniform ``d_DS`` pushed their rows apart at 0.9 m/s in the first step (a sti
 dx = 1 cm, measured).
 The analysis correction is mapped back to real velocities by ``v = J^-T v_hat`` (§3.3).
 
+``stretch: column`` (our choice; sigma maps): a long wave stretches every water column by
+``lambda = (D + eta) / D`` and, the water being incompressible, closes its columns up to ``1 /
+lambda`` of their width (under a crest) or opens them (under a trough); a fixed ``d_DS`` then holds
+the crest's columns apart (docs/validation.md, "What flattens sigma's crest"). With the stretch the
+pair distance is measured in the metric of that lattice::
+
+    r_M = sqrt((lambda_ij r_x)^2 + (r_z / lambda_ij)^2),   lambda_ij = (lambda_i + lambda_j) / 2
+
+and DS acts where ``r_M < d_ij``, restoring along ``e_ij`` the real distance ``d_ij |r| / r_M`` at
+which ``r_M`` reaches ``d_ij`` (momentum-conserving as before: ``lambda_ij`` is symmetric). Each
+particle's ``lambda`` is its column's: ``z_hat_top / (H_hat - dx / 2)``, the highest fluid
+particle's analysis height in the particle's ``dx``-wide bin (aligned with ``x_min``, linear between
+bin centres, empty bins bridged) over that height in still water, clipped to ``[1 / 1.5, 1.5]`` and
+1 where the map is blended (still depth below ``1.5 D_min``). Still water has ``lambda = 1``
+(the plain DS); ``none`` leaves the plain metric everywhere.
+
 XSPH (Monaghan 1989; METHOD.md §7.3): ``v_i <- v_i + eps sum_j V_j w_ij (v_j - v_i)`` over fluid
 neighbours (``walls: none``) or over fluid and dummies carrying the mirrored no-slip velocity
 (``walls: mirror``); ``target: velocity`` stores the smoothed velocity, ``advection`` only moves
@@ -56,6 +72,10 @@ XSPH_WALLS = ("none", "mirror")
 XSPH_CORRECTIONS = ("none", "linear")
 #: what DS keeps a fluid particle from: each dummy (the pair direction), or the wall line
 DS_WALLS = ("pair", "plane")
+#: DS's metric: the plain analysis distance, or the one of the local column stretch (sigma)
+DS_STRETCHES = ("none", "column")
+#: the column stretch's clip: lambda in [1 / STRETCH_MAX, STRETCH_MAX]
+STRETCH_MAX = 1.5
 
 
 def ds_distances(vol_hat, d_ds, dx):
@@ -65,14 +85,37 @@ def ds_distances(vol_hat, d_ds, dx):
     return np.where(small, d_ds * np.sqrt(np.where(small, vol_hat, 0.0)) / dx, d_ds)
 
 
-def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dx, dt, planes=None):
+def column_stretch(pos_hat, fluid, n_owned, sigma, x_min, dx):
+    """Each owned particle's column stretch ``lambda`` (module docstring, ``stretch: column``) as an
+    array over all rows (ghost rows 1: refresh them). ``pos_hat``: analysis positions, owned and
+    ghost; ``sigma``: the :class:`sph2mpi.core.sigma.Sigma` map."""
+    lam = np.ones(pos_hat.shape[0])
+    xf, zf = pos_hat[fluid, 0], pos_hat[fluid, 1]
+    if n_owned == 0 or xf.size == 0:
+        return lam
+    k = np.floor((xf - x_min) / dx).astype(np.int64)
+    k0 = int(k.min())
+    top = np.full(int(k.max()) - k0 + 1, -np.inf)
+    np.maximum.at(top, k - k0, zf)
+    filled = np.isfinite(top)
+    centres = x_min + (np.arange(top.size) + k0 + 0.5) * dx
+    x = pos_hat[:n_owned, 0]
+    z_top = np.interp(x, centres[filled], top[filled])
+    lam[:n_owned] = np.clip(z_top / (sigma.H_hat - 0.5 * dx), 1.0 / STRETCH_MAX, STRETCH_MAX)
+    blended = sigma.eta0 - sigma.bottom.h(x) < 1.5 * sigma.D_min
+    lam[:n_owned][blended] = 1.0
+    return lam
+
+
+def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dx, dt, planes=None, stretch=None):
     """DS's correction as real velocities ``(n_owned, 2)`` (``d_ds`` absolute, analysis space, for
     a particle of analysis size dx: :func:`ds_distances`; masses ``rho V_hat / alpha``; ``fluid``:
     the movable rows, owned and ghost; ``planes``: ``(x_min, x_max)`` of the side walls for
-    ``walls: plane`` (:func:`ds_wall_planes`), None for ``walls: pair``)."""
+    ``walls: plane`` (:func:`ds_wall_planes`), None for ``walls: pair``; ``stretch``: each row's
+    column stretch (:func:`column_stretch`, refreshed), None for the plain metric)."""
     mass = rho * P.vol / transform.alpha(P.x[:, 0])
     d_i = ds_distances(P.vol, d_ds, dx)
-    dvh = ds_velocity(st, mass, fluid, d_i, dt, wall_pairs=planes is None)
+    dvh = ds_velocity(st, mass, fluid, d_i, dt, wall_pairs=planes is None, stretch=stretch)
     if planes is not None:
         n = st.nl.n_owned
         dvh += ds_wall_planes(st.pos[:n], fluid[:n], 0.5 * (d_i[:n] + d_ds) - 0.5 * dx, *planes, dt)
@@ -118,7 +161,7 @@ def xsph(interp, v, fluid, eps, mirrored=None, linear=None):
     return out
 
 
-def ds_velocity(st, mass, movable, d_min, dt, wall_pairs=True):
+def ds_velocity(st, mass, movable, d_min, dt, wall_pairs=True, stretch=None):
     """Analysis-space velocity correction ``(n_owned, 2)`` of METHOD.md §7.2.
 
     Parameters
@@ -128,17 +171,19 @@ def ds_velocity(st, mass, movable, d_min, dt, wall_pairs=True):
     d_min : (n_total,) minimum distances d_i (analysis space, absolute; a pair's is the mean),
         or one number for all; dt : time step.
     wall_pairs : False leaves the immovable partners out (``walls: plane``).
+    stretch : (n_total,) column stretches ``lambda`` (``stretch: column``), or None (plain metric).
     """
     out = np.zeros((st.nl.n_owned, 2))
     d_min = np.ascontiguousarray(np.broadcast_to(np.asarray(d_min, dtype=float), mass.shape))
+    lam = np.ones(1) if stretch is None else np.ascontiguousarray(stretch, dtype=float)
     _ds_rows(st.nl.indptr, st.nl.indices, st.pos, np.ascontiguousarray(mass, dtype=float),
              np.ascontiguousarray(movable, dtype=np.bool_), d_min, float(dt), bool(wall_pairs),
-             out)
+             stretch is not None, lam, out)
     return out
 
 
 @njit(cache=True)
-def _ds_rows(indptr, indices, pos, mass, movable, d_min, dt, wall_pairs, out):
+def _ds_rows(indptr, indices, pos, mass, movable, d_min, dt, wall_pairs, stretched, lam, out):
     for i in range(indptr.shape[0] - 1):
         if not movable[i]:
             continue
@@ -152,6 +197,10 @@ def _ds_rows(indptr, indices, pos, mass, movable, d_min, dt, wall_pairs, out):
             rz = pos[j, 1] - pos[i, 1]
             r = np.sqrt(rx * rx + rz * rz)
             d_ij = 0.5 * (d_min[i] + d_min[j])
+            if stretched and r > 0.0:          # the distance at which r_M reaches d_ij
+                l_ij = 0.5 * (lam[i] + lam[j])
+                r_m = np.sqrt((l_ij * rx) ** 2 + (rz / l_ij) ** 2)
+                d_ij = d_ij * r / r_m
             if r >= d_ij or r <= 0.0:
                 continue
             share = mass[j] / (mass[i] + mass[j]) if movable[j] else 1.0

@@ -169,9 +169,15 @@ class ISPH:
             if s.ds.enabled:
                 d = self.case.domain
                 planes = (d.x_min, d.x_max) if s.ds.walls == "plane" else None
+                lam = None
+                if s.ds.stretch == "column":
+                    lam = halo.refresh(stabilisation.column_stretch(st.pos, fluid, n,
+                                                                    self.transform, d.x_min,
+                                                                    self.dx))
                 vnew[:n] += stabilisation.ds_real_velocity(st, ops, P, fluid, self.transform,
                                                            self.case.physics.rho,
-                                                           s.ds.d_ds * self.dx, self.dx, dt, planes)
+                                                           s.ds.d_ds * self.dx, self.dx, dt, planes,
+                                                           lam)
         v_adv = vnew[:n]
         if s.xsph.enabled:
             with phase("XSPH"):
