@@ -89,6 +89,9 @@ VARIANTS = {
     # docs/validation.md#flat-particles-beyond-alpha--4)
     "nb_sigma6_dx4_amax8_dsplane_smooth": (NB, ["resolution.dx=0.04", "transform.D_min=0.03"] + NEW),
     "nb_sigma12_dx2_amax8_dsplane_smooth": (NB, ["transform.D_min=0.03"] + NEW),   # the case
+    # DS in the column stretch's metric (issue 19, sigma's crest) on the run-up
+    "nb_sigma6_dx4_amax8_dsplane_smooth_stretch": (NB, ["resolution.dx=0.04", "transform.D_min=0.03"]
+                                                   + NEW + ["stabilisation.ds.stretch=column"]),
     # flat particles beyond alpha = 4: real vertical spacing 1-1.1 cm at every alpha
     **{f"nb_ellipsoidal{a}_dx{d:g}_dsplane_smooth{sfx}":
        (NB, ELLIPSOIDAL + [f"transform.alpha={a}", f"resolution.dx={d / 100:g}"] + NEW + scheme)

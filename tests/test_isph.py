@@ -271,8 +271,9 @@ def test_ds_in_the_column_stretch_metric():
 
 
 def test_column_stretch_reads_the_columns_height():
-    """A sigma lattice of N = 6 rows stretched by lambda(x) (a crest) gives back lambda at every
-    owned particle, clipped to [1/1.5, 1.5], and 1 where the map is blended (the shore)."""
+    """A sigma lattice of N = 6 rows stretched by lambda(x) (a crest) gives back at every owned
+    particle the largest lambda of its column and the two beside it, clipped to [1/1.5, 1.5], also
+    where a column's top leans into the next bin; and 1 where the map is blended (the shore)."""
     from sph2mpi.core.transforms import make_transform
     from sph2mpi.isph.stabilisation import column_stretch
     dx, n_rows = 0.01, 6
@@ -284,9 +285,17 @@ def test_column_stretch_reads_the_columns_height():
     X, K = np.meshgrid(xs, np.arange(n_rows) + 0.5)
     pos = np.column_stack((X.ravel(), (K * dx * np.interp(X, xs, lam)).ravel()))
     fluid = np.ones(len(pos), dtype=bool)
+    pos[np.argmax(np.where(np.isclose(pos[:, 0], xs[100]), pos[:, 1], -1.0)), 0] += 0.6 * dx
     got = column_stretch(pos, fluid, len(pos) - 12, sig, 0.0, dx)
-    want = np.clip(np.interp(pos[:, 0], xs, lam), 1 / 1.5, 1.5)
+    b = np.floor(pos[:, 0] / dx).astype(int)                  # brute force: bin and beside
+    top = np.array([pos[np.abs(b - k) <= 1, 1].max() for k in range(200)])
+    want = np.clip(np.interp(pos[:, 0], xs, top) / ((n_rows - 0.5) * dx), 1 / 1.5, 1.5)
     np.testing.assert_allclose(got[:-12], want[:-12], rtol=1e-12)
+    column = np.isclose(pos[:, 0], xs[100])               # its top leans into the next bin
+    assert column.sum() == n_rows - 1 and np.all(got[column] >= lam[100])     # no dip
+    smooth = (np.abs(pos[:, 0] - xs[100]) > 2.5 * dx) & (np.abs(pos[:, 0] - xs[150]) > 2.5 * dx)
+    np.testing.assert_allclose(got[:-12][smooth[:-12]], np.clip(np.interp(
+        pos[:-12, 0], xs, lam), 1 / 1.5, 1.5)[smooth[:-12]], rtol=0.02)      # lambda, to 2 %
     np.testing.assert_array_equal(got[-12:], 1.0)       # ghost rows: left to the refresh
     shore = make_transform("sigma", bottom={"kind": "flat", "z0": 0.085},
                            eta0=0.1, H_hat=n_rows * dx, D_min=0.02)      # D = 1.5 cm < 3 cm

@@ -41,10 +41,13 @@ pair distance is measured in the metric of that lattice::
 and DS acts where ``r_M < d_ij``, restoring along ``e_ij`` the real distance ``d_ij |r| / r_M`` at
 which ``r_M`` reaches ``d_ij`` (momentum-conserving as before: ``lambda_ij`` is symmetric). Each
 particle's ``lambda`` is its column's: ``z_hat_top / (H_hat - dx / 2)``, the highest fluid
-particle's analysis height in the particle's ``dx``-wide bin (aligned with ``x_min``, linear between
-bin centres, empty bins bridged) over that height in still water, clipped to ``[1 / 1.5, 1.5]`` and
+particle's analysis height in the particle's ``dx``-wide bin and the two beside it (bins aligned
+with ``x_min``; linear between bin centres, empty bins bridged) over that height in still water, clipped to ``[1 / 1.5, 1.5]`` and
 1 where the map is blended (still depth below ``1.5 D_min``). Still water has ``lambda = 1``
-(the plain DS); ``none`` leaves the plain metric everywhere.
+(the plain DS); ``none`` leaves the plain metric everywhere. The neighbouring bins matter: a
+column leaning across a bin edge leaves a bin with only its lower particles, and the one bin's
+maximum then read ``lambda`` a row too low (1 / 5.5 with N = 6), a dip that DS turned into a
+column-wide fault within 0.5 s (cases/longwave_step.yaml's scene on a 1:20 slope, measured).
 
 XSPH (Monaghan 1989; METHOD.md §7.3): ``v_i <- v_i + eps sum_j V_j w_ij (v_j - v_i)`` over fluid
 neighbours (``walls: none``) or over fluid and dummies carrying the mirrored no-slip velocity
@@ -97,6 +100,8 @@ def column_stretch(pos_hat, fluid, n_owned, sigma, x_min, dx):
     k0 = int(k.min())
     top = np.full(int(k.max()) - k0 + 1, -np.inf)
     np.maximum.at(top, k - k0, zf)
+    pad = np.concatenate(([-np.inf], top, [-np.inf]))
+    top = np.maximum(np.maximum(pad[:-2], pad[1:-1]), pad[2:])    # over the bin and its neighbours
     filled = np.isfinite(top)
     centres = x_min + (np.arange(top.size) + k0 + 0.5) * dx
     x = pos_hat[:n_owned, 0]
