@@ -273,7 +273,8 @@ def test_ds_in_the_column_stretch_metric():
 def test_column_stretch_reads_the_columns_height():
     """A sigma lattice of N = 6 rows stretched by lambda(x) (a crest) gives back at every owned
     particle the largest lambda of its column and the two beside it, clipped to [1/1.5, 1.5], also
-    where a column's top leans into the next bin; and 1 where the map is blended (the shore)."""
+    where a column's top leans into the next bin; in the map's shoreline blend from the still
+level's analysis height there; and 1 where that is below 2 dx (a shore)."""
     from sph2mpi.core.transforms import make_transform
     from sph2mpi.isph.stabilisation import column_stretch
     dx, n_rows = 0.01, 6
@@ -286,7 +287,8 @@ def test_column_stretch_reads_the_columns_height():
     pos = np.column_stack((X.ravel(), (K * dx * np.interp(X, xs, lam)).ravel()))
     fluid = np.ones(len(pos), dtype=bool)
     pos[np.argmax(np.where(np.isclose(pos[:, 0], xs[100]), pos[:, 1], -1.0)), 0] += 0.6 * dx
-    got = column_stretch(pos, fluid, len(pos) - 12, sig, 0.0, dx)
+    vol = np.full(len(pos), dx * dx)
+    got = column_stretch(pos, vol, fluid, len(pos) - 12, sig, 0.0, dx)
     b = np.floor(pos[:, 0] / dx).astype(int)                  # brute force: bin and beside
     top = np.array([pos[np.abs(b - k) <= 1, 1].max() for k in range(200)])
     want = np.clip(np.interp(pos[:, 0], xs, top) / ((n_rows - 0.5) * dx), 1 / 1.5, 1.5)
@@ -297,9 +299,24 @@ def test_column_stretch_reads_the_columns_height():
     np.testing.assert_allclose(got[:-12][smooth[:-12]], np.clip(np.interp(
         pos[:-12, 0], xs, lam), 1 / 1.5, 1.5)[smooth[:-12]], rtol=0.02)      # lambda, to 2 %
     np.testing.assert_array_equal(got[-12:], 1.0)       # ghost rows: left to the refresh
-    shore = make_transform("sigma", bottom={"kind": "flat", "z0": 0.085},
-                           eta0=0.1, H_hat=n_rows * dx, D_min=0.02)      # D = 1.5 cm < 3 cm
-    np.testing.assert_array_equal(column_stretch(pos, fluid, len(pos), shore, 0.0, dx), 1.0)
+    shore = make_transform("sigma", bottom={"kind": "flat", "z0": 0.0995},
+                           eta0=0.1, H_hat=n_rows * dx, D_min=0.02)      # Z = 1.5 mm < 2 dx
+    np.testing.assert_array_equal(column_stretch(pos, vol, fluid, len(pos), shore, 0.0, dx), 1.0)
+    # blended columns (D = 1.5 cm < 1.5 D_min): Z = alpha D, 4 rows and a thinner top cell
+    blend = make_transform("sigma", bottom={"kind": "flat", "z0": 0.085},
+                           eta0=0.1, H_hat=n_rows * dx, D_min=0.02)
+    Z = float(blend.to_analysis(np.array([1.0]), np.array([0.1]))[0])
+    top = Z - 4 * dx
+    assert 2 * dx < Z < 5 * dx and 0.2 * dx < top < dx
+    cz = np.append((np.arange(4) + 0.5) * dx, 4 * dx + 0.5 * top)        # still cell centres
+    cv = np.append(np.full(4, dx * dx), top * dx)
+    X, C = np.meshgrid(xs, cz)
+    pos_b = np.column_stack((X.ravel(), (C * np.interp(X, xs, lam)).ravel()))
+    vol_b = np.meshgrid(xs, cv)[1].ravel()
+    got = column_stretch(pos_b, vol_b, np.ones(len(pos_b), dtype=bool), len(pos_b), blend, 0.0, dx)
+    far = (np.abs(pos_b[:, 0] - xs[150]) > 2.5 * dx)
+    np.testing.assert_allclose(got[far], np.clip(np.interp(pos_b[far, 0], xs, lam), 1 / 1.5, 1.5),
+                               rtol=0.02)
 
 
 @pytest.mark.parametrize("field, value, words", [

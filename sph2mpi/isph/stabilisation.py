@@ -40,12 +40,15 @@ pair distance is measured in the metric of that lattice::
 
 and DS acts where ``r_M < d_ij``, restoring along ``e_ij`` the real distance ``d_ij |r| / r_M`` at
 which ``r_M`` reaches ``d_ij`` (momentum-conserving as before: ``lambda_ij`` is symmetric). Each
-particle's ``lambda`` is its column's: ``z_hat_top / (H_hat - dx / 2)``, the highest fluid
-particle's analysis height in the particle's ``dx``-wide bin and the two beside it (bins aligned
-with ``x_min``; linear between bin centres, empty bins bridged) over that height in still water, clipped to ``[1 / 1.5, 1.5]`` and
-1 where the map is blended (still depth below ``1.5 D_min``). Still water has ``lambda = 1``
-(the plain DS); ``none`` leaves the plain metric everywhere. The neighbouring bins matter: a
-column leaning across a bin edge leaves a bin with only its lower particles, and the one bin's
+particle's ``lambda`` is its column's: in each ``dx``-wide bin (aligned with ``x_min``) the
+highest fluid particle, at ``z_hat_top`` with the analysis height ``c = V_hat / dx`` it has in
+still water, gives ``lambda = z_hat_top / (Z - c / 2)``, ``Z`` the still level's analysis height
+(``H_hat`` where the map is exact, ``alpha D`` where it is blended: a stretched column holds every
+cell ``lambda`` times as tall). A particle takes the largest of its bin's and the two beside it
+(linear between bin centres, empty bins bridged), clipped to ``[1 / 1.5, 1.5]``; 1 where ``Z <
+2 dx`` (thinner water, a shore, dry land). Still water has ``lambda = 1`` (the plain DS);
+``none`` leaves the plain metric everywhere. The neighbouring bins matter: a column leaning
+across a bin edge leaves a bin with only its lower particles, and the one bin's
 maximum then read ``lambda`` a row too low (1 / 5.5 with N = 6), a dip that DS turned into a
 column-wide fault within 0.5 s (cases/longwave_step.yaml's scene on a 1:20 slope, measured).
 
@@ -88,28 +91,38 @@ def ds_distances(vol_hat, d_ds, dx):
     return np.where(small, d_ds * np.sqrt(np.where(small, vol_hat, 0.0)) / dx, d_ds)
 
 
-def column_stretch(pos_hat, fluid, n_owned, sigma, x_min, dx):
+def column_stretch(pos_hat, vol_hat, fluid, n_owned, sigma, x_min, dx):
     """Each owned particle's column stretch ``lambda`` (module docstring, ``stretch: column``) as an
-    array over all rows (ghost rows 1: refresh them). ``pos_hat``: analysis positions, owned and
-    ghost; ``sigma``: the :class:`sph2mpi.core.sigma.Sigma` map."""
+    array over all rows (ghost rows 1: refresh them). ``pos_hat``, ``vol_hat``: analysis positions
+    and volumes, owned and ghost; ``sigma``: the :class:`sph2mpi.core.sigma.Sigma` map."""
     lam = np.ones(pos_hat.shape[0])
-    xf, zf = pos_hat[fluid, 0], pos_hat[fluid, 1]
-    if n_owned == 0 or xf.size == 0:
+    idx = np.flatnonzero(fluid)
+    if n_owned == 0 or idx.size == 0:
         return lam
+    xf, zf = pos_hat[idx, 0], pos_hat[idx, 1]
     k = np.floor((xf - x_min) / dx).astype(np.int64)
-    k0 = int(k.min())
-    top = np.full(int(k.max()) - k0 + 1, -np.inf)
-    np.maximum.at(top, k - k0, zf)
-    pad = np.concatenate(([-np.inf], top, [-np.inf]))
-    top = np.maximum(np.maximum(pad[:-2], pad[1:-1]), pad[2:])    # over the bin and its neighbours
-    filled = np.isfinite(top)
-    centres = x_min + (np.arange(top.size) + k0 + 0.5) * dx
+    order = np.lexsort((zf, k))
+    last = np.append(k[order][1:] != k[order][:-1], True)
+    top = order[last]                                   # each bin's highest fluid particle
+    kb = k[top]
+    still = _still_height(sigma, x_min + (kb + 0.5) * dx)
+    cell = vol_hat[idx[top]] / dx                       # its analysis height in still water
+    k0 = int(kb.min())
+    bins = np.full(int(kb.max()) - k0 + 3, -np.inf)     # a bin of padding each side
+    bins[kb - k0 + 1] = np.where(still >= 2.0 * dx, zf[top] / (still - 0.5 * cell), 1.0)
+    bins = np.maximum(np.maximum(bins[:-2], bins[1:-1]), bins[2:])   # the bin and the two beside it
+    filled = np.isfinite(bins)
+    centres = x_min + (np.arange(bins.size) + k0 + 0.5) * dx
     x = pos_hat[:n_owned, 0]
-    z_top = np.interp(x, centres[filled], top[filled])
-    lam[:n_owned] = np.clip(z_top / (sigma.H_hat - 0.5 * dx), 1.0 / STRETCH_MAX, STRETCH_MAX)
-    blended = sigma.eta0 - sigma.bottom.h(x) < 1.5 * sigma.D_min
-    lam[:n_owned][blended] = 1.0
+    own = np.clip(np.interp(x, centres[filled], bins[filled]), 1.0 / STRETCH_MAX, STRETCH_MAX)
+    lam[:n_owned] = np.where(_still_height(sigma, x) >= 2.0 * dx, own, 1.0)
     return lam
+
+
+def _still_height(sigma, x):
+    """Analysis height of the still level above the bed (``z_hat = 0``) at ``x``; negative on dry land."""
+    x = np.asarray(x, dtype=float)
+    return sigma.to_analysis(x, np.full(x.shape, sigma.eta0))
 
 
 def ds_real_velocity(st, ops, P, fluid, transform, rho, d_ds, dx, dt, planes=None, stretch=None):

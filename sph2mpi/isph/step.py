@@ -171,7 +171,7 @@ class ISPH:
                 planes = (d.x_min, d.x_max) if s.ds.walls == "plane" else None
                 lam = None
                 if s.ds.stretch == "column":
-                    lam = halo.refresh(stabilisation.column_stretch(st.pos, fluid, n,
+                    lam = halo.refresh(stabilisation.column_stretch(st.pos, P.vol, fluid, n,
                                                                     self.transform, d.x_min,
                                                                     self.dx))
                 vnew[:n] += stabilisation.ds_real_velocity(st, ops, P, fluid, self.transform,
