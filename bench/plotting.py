@@ -26,3 +26,16 @@ def stacked_phases(labels, phases, ylabel, title, path, notes=None):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def pareto_axes(ax, rows, key, err, xlabel, ylabel, legend):
+    """Label each of ``rows``' points ``(r[key], r[err])`` with ``r["label"]`` and finish a
+    log-log error-against-cost panel (the savings benchmarks' Pareto plots)."""
+    for r in rows:
+        ax.annotate(r["label"], (r[key], r[err]), fontsize=6.5, textcoords="offset points",
+                    xytext=(4, 3))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel, fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    if legend:
+        ax.legend(fontsize=7)

@@ -40,6 +40,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
+import plotting  # noqa: E402
 import runup  # noqa: E402
 import sigma_savings  # noqa: E402
 
@@ -149,14 +150,7 @@ def plot(rows, path):
                 elif rr:
                     ax.loglog([r[key] for r in rr], [r[err] for r in rr], style, color=colour,
                               label=fam)
-                for r in rr:
-                    ax.annotate(r["label"], (r[key], r[err]), fontsize=6.5,
-                                textcoords="offset points", xytext=(4, 3))
-            ax.set_xlabel(xlabel)
-            ax.set_ylabel(elabel, fontsize=8)
-            ax.grid(alpha=0.3, which="both")
-            if i == 0 and j == 0:
-                ax.legend(fontsize=7)
+            plotting.pareto_axes(ax, rows, key, err, xlabel, elabel, i == 0 and j == 0)
     fig.suptitle("Synolakis non-breaking run-up (H/d = 0.0185, 1:19.85 beach): error against cost",
                  fontsize=10)
     fig.tight_layout()
