@@ -51,6 +51,7 @@ NAME = "longwave_step"
 RESULTS = os.path.join(HERE, "results")
 REFERENCE = os.path.join(RESULTS, "longwave_step_reference.csv")
 H_WAVE = 0.002
+LEVEL = 0.1             # the still level [m]: the gauges read the level, the reference eta
 GAUGES = ("G1", "G2", "G3", "G4")
 SHELF = ("G3", "G4")
 
@@ -114,8 +115,8 @@ def gauge_errors(out, ref_t, ref):
     g = sigma_savings.gauges(out, NAME)
     if g is None:
         return None
-    return {n: float(np.sqrt(np.mean((np.interp(ref_t, g["time"], g[n]) - ref[n]) ** 2))) / H_WAVE
-            for n in GAUGES}
+    return {n: float(np.sqrt(np.mean((np.interp(ref_t, g["time"], g[n]) - LEVEL - ref[n]) ** 2)))
+            / H_WAVE for n in GAUGES}
 
 
 def rows_of_runs(runs, end):
@@ -200,7 +201,7 @@ def plot_gauges(rows, runs, reference, path):
         for r in rows:
             g = sigma_savings.gauges(os.path.join(runs, r["tag"]), NAME)
             colour = STYLE[r["family"]][0]
-            ax.plot(g["time"], 1000 * g[n], "-", color=colour, lw=0.8,
+            ax.plot(g["time"], 1000 * (g[n] - LEVEL), "-", color=colour, lw=0.8,
                     alpha=0.5 + 0.5 * (r["tag"] in ("uniform_dx2.5mm", "sigma_N6_dx8mm")),
                     label=f"{r['family']}, {r['label']}")
         ax.set_ylabel(f"{n}: eta [mm]")

@@ -274,7 +274,8 @@ def test_column_stretch_reads_the_columns_height():
     """A sigma lattice of N = 6 rows stretched by lambda(x) (a crest) gives back at every owned
     particle the largest lambda of its column and the two beside it, clipped to [1/1.5, 1.5], also
     where a column's top leans into the next bin; in the map's shoreline blend from the still
-level's analysis height there; and 1 where that is below 2 dx (a shore)."""
+level's analysis height there; and 1 where that is below 2 dx (a shore) and in the two columns
+beside a side wall."""
     from sph2mpi.core.transforms import make_transform
     from sph2mpi.isph.stabilisation import column_stretch
     dx, n_rows = 0.01, 6
@@ -292,7 +293,14 @@ level's analysis height there; and 1 where that is below 2 dx (a shore)."""
     b = np.floor(pos[:, 0] / dx).astype(int)                  # brute force: bin and beside
     top = np.array([pos[np.abs(b - k) <= 1, 1].max() for k in range(200)])
     want = np.clip(np.interp(pos[:, 0], xs, top) / ((n_rows - 0.5) * dx), 1 / 1.5, 1.5)
+    want[pos[:, 0] < 2 * dx] = 1.0                          # beside the side wall at x_min
     np.testing.assert_allclose(got[:-12], want[:-12], rtol=1e-12)
+    free = column_stretch(pos, vol, fluid, len(pos), sig, 0.0, dx)
+    walled = column_stretch(pos, vol, fluid, len(pos), sig, 0.0, dx, x_max=1.0)   # a wall at 1 m
+    band = (1.0 - pos[:, 0] < 2 * dx) & (pos[:, 0] < 1.0)
+    assert band.sum() == 2 * n_rows and np.all(free[band] > 1.2)
+    np.testing.assert_array_equal(walled[band], 1.0)
+    np.testing.assert_array_equal(walled[~band & (pos[:, 0] < 1.0)], free[~band & (pos[:, 0] < 1.0)])
     column = np.isclose(pos[:, 0], xs[100])               # its top leans into the next bin
     assert column.sum() == n_rows - 1 and np.all(got[column] >= lam[100])     # no dip
     smooth = (np.abs(pos[:, 0] - xs[100]) > 2.5 * dx) & (np.abs(pos[:, 0] - xs[150]) > 2.5 * dx)

@@ -46,7 +46,9 @@ still water, gives ``lambda = z_hat_top / (Z - c / 2)``, ``Z`` the still level's
 (``H_hat`` where the map is exact, ``alpha D`` where it is blended: a stretched column holds every
 cell ``lambda`` times as tall). A particle takes the largest of its bin's and the two beside it
 (linear between bin centres, empty bins bridged), clipped to ``[1 / 1.5, 1.5]``; 1 where ``Z <
-2 dx`` (thinner water, a shore, dry land). Still water has ``lambda = 1`` (the plain DS);
+2 dx`` (thinner water, a shore, dry land) and within 2 dx of a side wall (there the stretched
+metric let the surface row beside the upwave wall pair up: 0.25 m/s at the wall column by
+t = 4 s against 0.09 with the plain DS, sigma_solitary_wave, N = 12, dx = 2 cm). Still water has ``lambda = 1`` (the plain DS);
 ``none`` leaves the plain metric everywhere. The neighbouring bins matter: a column leaning
 across a bin edge leaves a bin with only its lower particles, and the one bin's
 maximum then read ``lambda`` a row too low (1 / 5.5 with N = 6), a dip that DS turned into a
@@ -82,6 +84,8 @@ DS_WALLS = ("pair", "plane")
 DS_STRETCHES = ("none", "column")
 #: the column stretch's clip: lambda in [1 / STRETCH_MAX, STRETCH_MAX]
 STRETCH_MAX = 1.5
+#: the columns beside a side wall (within this many dx) keep the plain metric
+WALL_BAND = 2.0
 
 
 def ds_distances(vol_hat, d_ds, dx):
@@ -91,10 +95,11 @@ def ds_distances(vol_hat, d_ds, dx):
     return np.where(small, d_ds * np.sqrt(np.where(small, vol_hat, 0.0)) / dx, d_ds)
 
 
-def column_stretch(pos_hat, vol_hat, fluid, n_owned, sigma, x_min, dx):
+def column_stretch(pos_hat, vol_hat, fluid, n_owned, sigma, x_min, dx, x_max=np.inf):
     """Each owned particle's column stretch ``lambda`` (module docstring, ``stretch: column``) as an
     array over all rows (ghost rows 1: refresh them). ``pos_hat``, ``vol_hat``: analysis positions
-    and volumes, owned and ghost; ``sigma``: the :class:`sph2mpi.core.sigma.Sigma` map."""
+    and volumes, owned and ghost; ``sigma``: the :class:`sph2mpi.core.sigma.Sigma` map; ``x_min``,
+    ``x_max``: the side walls (the columns within ``WALL_BAND`` dx of one keep 1)."""
     lam = np.ones(pos_hat.shape[0])
     idx = np.flatnonzero(fluid)
     if n_owned == 0 or idx.size == 0:
@@ -115,7 +120,8 @@ def column_stretch(pos_hat, vol_hat, fluid, n_owned, sigma, x_min, dx):
     centres = x_min + (np.arange(bins.size) + k0 + 0.5) * dx
     x = pos_hat[:n_owned, 0]
     own = np.clip(np.interp(x, centres[filled], bins[filled]), 1.0 / STRETCH_MAX, STRETCH_MAX)
-    lam[:n_owned] = np.where(_still_height(sigma, x) >= 2.0 * dx, own, 1.0)
+    walls = (x - x_min < WALL_BAND * dx) | (x_max - x < WALL_BAND * dx)
+    lam[:n_owned] = np.where((_still_height(sigma, x) >= 2.0 * dx) & ~walls, own, 1.0)
     return lam
 
 

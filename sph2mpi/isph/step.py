@@ -173,7 +173,7 @@ class ISPH:
                 if s.ds.stretch == "column":
                     lam = halo.refresh(stabilisation.column_stretch(st.pos, P.vol, fluid, n,
                                                                     self.transform, d.x_min,
-                                                                    self.dx))
+                                                                    self.dx, d.x_max))
                 vnew[:n] += stabilisation.ds_real_velocity(st, ops, P, fluid, self.transform,
                                                            self.case.physics.rho,
                                                            s.ds.d_ds * self.dx, self.dx, dt, planes,
