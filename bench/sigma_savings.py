@@ -15,9 +15,10 @@ slope onto a 0.1 m shelf), to ``--end`` (4 s: the crest reaches the shelf's end)
   horizontal spacing ``--sigma-dx`` (1 and 2 cm): real vertical spacing ``D / N``; at 1 cm coarser
   than dx in the 0.2 m deep part for N < 20 and finer than the uniform runs' on the shelf, at 2 cm
   flat particles (alpha = N dx / D > 1) except N = 8 in the deep part. A combination the map
-  cannot hold (alpha above 4 on the 0.1 m shelf: N = 24 at 2 cm) is reported and not run. With
-  ``--ds-stretch none column`` each sigma run is made with either DS metric
-  (``stabilisation.ds.stretch``; the tags of ``column`` end in ``_stretch``).
+  cannot hold (alpha above 4 on the 0.1 m shelf: N = 24 at 2 cm) is reported and not run. The
+  sigma runs use the case's DS metric (``--ds-stretch column``, ``stabilisation.ds.stretch``; their
+  tags end in ``_stretch``); ``--ds-stretch none column`` makes each with either (the uniform runs
+  with ``none``: the stretch is sigma's).
 
 Wave layouts (``--layouts``, ``fluid[0].wave.rows``; default ``displaced``, the case's): ``fill``
 (rows of dx up to the wave's surface; the first runs' layout, worse at every resolution:
@@ -72,6 +73,7 @@ def uniform_case(dx, end, layout="fill"):
     case = base_case(end, layout)
     tr = case["transform"]
     case["transform"] = {"kind": "bottom_fitted", "bottom": tr["bottom"]}
+    case["stabilisation"]["ds"]["stretch"] = "none"        # the column stretch is sigma's
     case["resolution"]["dx"] = dx
     case["time"]["dt_max"] = 0.05 * dx
     return case
@@ -224,9 +226,9 @@ def main(argv=None):
     ap.add_argument("--rows", type=int, nargs="+", default=[8, 12, 16, 24])
     ap.add_argument("--layouts", nargs="+", default=["displaced"],
                     choices=list(LAYOUT_LINES), help="wave row layouts (fluid[0].wave.rows)")
-    ap.add_argument("--ds-stretch", nargs="+", default=["none"], choices=["none", "column"],
-                    help="DS metrics of the sigma runs (stabilisation.ds.stretch; tags of "
-                         "'column' end in _stretch)")
+    ap.add_argument("--ds-stretch", nargs="+", default=["column"], choices=["none", "column"],
+                    help="DS metrics of the sigma runs (stabilisation.ds.stretch; the case's is "
+                         "column; tags of 'column' end in _stretch)")
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--fresh", action="store_true", help="run every point again")
     ap.add_argument("--report", action="store_true", help="run nothing; tables from finished runs")
