@@ -33,6 +33,7 @@ against particles and wall time) and step_savings_gauges.png.
 import argparse
 import csv
 import os
+import re
 import sys
 
 import numpy as np
@@ -135,7 +136,8 @@ def rows_of_runs(runs, end):
         s = mpi_runs.run(NAME, case_of(settings), out, 1, label="step_savings")
         if s["exit"] != 0 or s.get("t_end", 0.0) < end - 1e-9:
             print(f"[step_savings] {tag}: not finished (exit {s['exit']}): {s.get('message')}")
-            stopped.append((tag, family, label, s.get("t_end"), s.get("message")))
+            why = re.search(r"run stopped: ([^;\n]*)", s.get("stderr") or "")
+            stopped.append((tag, family, label, s.get("t_end"), why[1] if why else s.get("message")))
             continue
         err = gauge_errors(out, ref_t, ref)
         t_s, v_s = frame_speeds(out)
@@ -231,7 +233,7 @@ def table(rows, stopped, path):
                      f"{r['speed_ratio_max']:.2f} ({r['speed_ratio_t']:.1f} s) | "
                      f"{saving(r, 'error')} | {saving(r, 'shelf')} |\n")
         for tag, family, label, t_end, message in stopped:
-            fh.write(f"| {family}, {label} | stopped at t = {t_end} s: {message} |||||||||\n")
+            fh.write(f"| {family}, {label} | stopped at t = {t_end:.2f} s: {message} |||||||||\n")
 
 
 def main(argv=None):
