@@ -45,8 +45,8 @@ stabilisation:
   gamma: 0.01
   ops: {enabled: true}
   # DS's pair distance in the metric of each column's stretch (D + eta) / D: the crest closes its
-  # columns up to 0.77 dx, and the plain 0.8 dx held them apart (crest at G4 0.0353 m against the
-  # 7 mm reference's 0.0478 m; with column 0.0452 m, gauge error 0.0540 -> 0.0344 H at N = 12,
+  # columns up to 0.77 dx, and the plain 0.8 dx held them apart (crest at G4 0.0354 m against the
+  # 7 mm reference's 0.0478 m; with column 0.0452 m, gauge error 0.0541 -> 0.0344 H at N = 12,
   # dx = 2 cm; docs/validation.md, "The column stretch")
   ds: {enabled: true, stretch: column}
   # XSPH on the advection velocity only: smoothing the stored velocity (target: velocity) damps the
