@@ -30,7 +30,8 @@ from sph2mpi.isph.boundaries import WALL_SOURCES
 from sph2mpi.isph.free_surface import SURFACE_PRESSURES
 from sph2mpi.isph.bed_friction import BED_FRICTION
 from sph2mpi.isph.schemes import MOMENTS, SCHEMES
-from sph2mpi.isph.stabilisation import DS_STRETCHES, DS_WALLS, XSPH_CORRECTIONS, XSPH_TARGETS, XSPH_WALLS
+from sph2mpi.isph.stabilisation import (DS_STRETCHES, DS_WALLS, XSPH_CORRECTIONS, XSPH_TARGETS,
+                                        XSPH_WALLS)
 from sph2mpi.scene.layout import ROW_LAYOUTS
 from sph2mpi.scene.waves import SOLITARY_THEORIES, WAVES
 

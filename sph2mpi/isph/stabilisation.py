@@ -48,11 +48,12 @@ cell ``lambda`` times as tall). A particle takes the largest of its bin's and th
 (linear between bin centres, empty bins bridged), clipped to ``[1 / 1.5, 1.5]``; 1 where ``Z <
 2 dx`` (thinner water, a shore, dry land) and within 2 dx of a side wall (there the stretched
 metric let the surface row beside the upwave wall pair up: 0.25 m/s at the wall column by
-t = 4 s against 0.09 with the plain DS, sigma_solitary_wave, N = 12, dx = 2 cm). Still water has ``lambda = 1`` (the plain DS);
-``none`` leaves the plain metric everywhere. The neighbouring bins matter: a column leaning
-across a bin edge leaves a bin with only its lower particles, and the one bin's
-maximum then read ``lambda`` a row too low (1 / 5.5 with N = 6), a dip that DS turned into a
-column-wide fault within 0.5 s (cases/longwave_step.yaml's scene on a 1:20 slope, measured).
+t = 4 s against 0.09 with the plain DS; sigma_solitary_wave, N = 12, dx = 2 cm). Still water
+has ``lambda = 1`` (the plain DS); ``none`` leaves the plain metric everywhere. The neighbouring
+bins matter: a column leaning across a bin edge leaves a bin with only its lower particles, and
+the one bin's maximum then read ``lambda`` a row too low (1 / 5.5 with N = 6), a dip that DS
+turned into a column-wide fault within 0.5 s (bench/longwave_step.yaml's scene on a 1:20 slope,
+measured).
 
 XSPH (Monaghan 1989; METHOD.md §7.3): ``v_i <- v_i + eps sum_j V_j w_ij (v_j - v_i)`` over fluid
 neighbours (``walls: none``) or over fluid and dummies carrying the mirrored no-slip velocity
@@ -115,7 +116,7 @@ def column_stretch(pos_hat, vol_hat, fluid, n_owned, sigma, x_min, dx, x_max=np.
     k0 = int(kb.min())
     bins = np.full(int(kb.max()) - k0 + 3, -np.inf)     # a bin of padding each side
     bins[kb - k0 + 1] = np.where(still >= 2.0 * dx, zf[top] / (still - 0.5 * cell), 1.0)
-    bins = np.maximum(np.maximum(bins[:-2], bins[1:-1]), bins[2:])   # the bin and the two beside it
+    bins = np.maximum(np.maximum(bins[:-2], bins[1:-1]), bins[2:])   # the bin and both beside it
     filled = np.isfinite(bins)
     centres = x_min + (np.arange(bins.size) + k0 + 0.5) * dx
     x = pos_hat[:n_owned, 0]
@@ -126,7 +127,8 @@ def column_stretch(pos_hat, vol_hat, fluid, n_owned, sigma, x_min, dx, x_max=np.
 
 
 def _still_height(sigma, x):
-    """Analysis height of the still level above the bed (``z_hat = 0``) at ``x``; negative on dry land."""
+    """Analysis height of the still level above the bed (``z_hat = 0``) at ``x``; negative on dry
+    land."""
     x = np.asarray(x, dtype=float)
     return sigma.to_analysis(x, np.full(x.shape, sigma.eta0))
 
