@@ -116,14 +116,15 @@ def gauges(out, name):
     return read_gauges(path) if os.path.exists(path) else None
 
 
-def gauge_error(g, ref, names):
-    """Mean over the gauges of the RMSE of the level against the reference's, in units of H."""
+def gauge_error(g, ref, names, height=H_WAVE):
+    """Mean over the gauges of the RMSE of the level against the reference's (``ref``: "time" and
+    a level per gauge), in units of the wave height (``height``), and the per-gauge list."""
     errs = []
     for n in names:
         t, y = ref["time"], ref[n]
         ok = np.isfinite(y) & (t <= g["time"][-1] + 1e-9)
         ys = np.interp(t[ok], g["time"], np.nan_to_num(g[n], nan=0.0))
-        errs.append(float(np.sqrt(np.mean((ys - y[ok]) ** 2))) / H_WAVE)
+        errs.append(float(np.sqrt(np.mean((ys - y[ok]) ** 2))) / height)
     return float(np.mean(errs)), errs
 
 

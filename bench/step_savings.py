@@ -112,12 +112,11 @@ def run_variant(tag, runs, fresh=False):
 
 
 def gauge_errors(out, ref_t, ref):
-    """``{G: RMSE / H}`` of a run's gauges against the reference (interpolated to its times)."""
-    g = sigma_savings.gauges(out, NAME)
-    if g is None:
-        return None
-    return {n: float(np.sqrt(np.mean((np.interp(ref_t, g["time"], g[n]) - LEVEL - ref[n]) ** 2)))
-            / H_WAVE for n in GAUGES}
+    """``{G: RMSE / H}`` of a run's gauges against the reference (``sigma_savings.gauge_error``;
+    the reference's eta lifted to the still level the gauges read)."""
+    levels = {"time": ref_t, **{n: ref[n] + LEVEL for n in GAUGES}}
+    _, per = sigma_savings.gauge_error(sigma_savings.gauges(out, NAME), levels, GAUGES, H_WAVE)
+    return dict(zip(GAUGES, per))
 
 
 def rows_of_runs(runs, end):

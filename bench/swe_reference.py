@@ -33,6 +33,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
+sys.path.insert(0, ROOT)
 G = 9.81
 
 
@@ -122,7 +123,6 @@ def solve(bed, x_min, x_max, eta0, eta_init, u_init, times, gauges_x, dx=0.002, 
 def case_setup(case_path):
     """``(bed, x_min, x_max, eta0, eta_init, u_init, wave, gauges)`` of a case with one fluid region
     holding a solitary wave (bench/longwave_step.yaml)."""
-    sys.path.insert(0, ROOT)
     from sph2mpi.case import parse_case
     from sph2mpi.scene.waves import initial_wave
     c = parse_case(case_path)
@@ -170,7 +170,6 @@ def read(path):
 def check():
     """Lake at rest over the step (exact to round-off) and Lamb's long-wave step coefficients in
     the linear limit (R = (1 - r) / (1 + r), T = 2 / (1 + r), r = sqrt(d2 / d1))."""
-    sys.path.insert(0, ROOT)
     from sph2mpi.core.piecewise_bed import PiecewiseLinear
     step = PiecewiseLinear([(9.95, 0.0), (10.05, 0.09)], smooth_width=0.02)
     flat = solve(step.h, 0.0, 20.0, 0.1, lambda x: 0.0 * x, lambda x: 0.0 * x,
