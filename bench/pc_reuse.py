@@ -9,7 +9,9 @@ A variant ``k{K}_g{G}`` runs the case (dx = 5 mm, 8904 particles, one process; w
 walls it had when this was measured, before issue 20) with
 ``-ppe_pc_rebuild_every K -ppe_pc_rebuild_growth G``: the hierarchy is rebuilt every K steps,
 and sooner when a solve took more than G times the iterations of the one that built it (and
-after every frame and particle reorder). ``k1_rtol1e-9`` rebuilds every step and solves ten times
+after every frame and particle reorder), each solve starting from the previous step's pressure
+(``-ppe_initial_guess previous``, as measured before the extrapolated guess); ``k10_g2_x`` is the
+shipped setting, ``k10_g2`` with the extrapolated guess. ``k1_rtol1e-9`` rebuilds every step and solves ten times
 tighter than the case's 1e-8: how far another solve to tolerance moves this flow is the scale
 against which the reuse's differences are read (after the impact round-off grows to O(1),
 docs/performance.md). Reported per variant: steps, rebuilds, mean and largest KSP iterations,
@@ -30,18 +32,20 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 
-VARIANTS = {"k1_g0": (1, 0.0, None), "k1_rtol1e-9": (1, 0.0, 1e-9), "k10_g2": (10, 2.0, None),
-            "k20_g2": (20, 2.0, None), "k50_g2": (50, 2.0, None)}
+#: name: (rebuild every, growth, rtol (None: the case's), initial guess)
+VARIANTS = {"k1_g0": (1, 0.0, None, "previous"), "k1_rtol1e-9": (1, 0.0, 1e-9, "previous"),
+            "k10_g2": (10, 2.0, None, "previous"), "k10_g2_x": (10, 2.0, None, "extrapolated"),
+            "k20_g2": (20, 2.0, None, "previous"), "k50_g2": (50, 2.0, None, "previous")}
 CASE = os.path.join(ROOT, "cases", "dambreak_lobovsky.yaml")
 END, H, RHO_G_H = 1.0, 0.3, 1000.0 * 9.81 * 0.3
 RESULTS = os.path.join(HERE, "results")
 
 
 def one(name, runs_dir):
-    every, growth, rtol = VARIANTS[name]
+    every, growth, rtol, guess = VARIANTS[name]
     import petsc4py
     petsc4py.init([sys.argv[0], "-ppe_pc_rebuild_every", str(every),
-                   "-ppe_pc_rebuild_growth", str(growth)]
+                   "-ppe_pc_rebuild_growth", str(growth), "-ppe_initial_guess", guess]
                   + ([] if rtol is None else ["-ppe_ksp_rtol", str(rtol)]))
     from sph2mpi.parallel import profiling
     from sph2mpi.simulation import load_case
@@ -54,7 +58,7 @@ def one(name, runs_dir):
     solver = sim._ensure_stepper().solver
     ps = sim.n_particles * summary.steps
     out = {"variant": name, "rebuild_every": every, "rebuild_growth": growth,
-           "rtol": rtol, "particles": sim.n_particles, "steps": summary.steps,
+           "rtol": rtol, "initial_guess": guess, "particles": sim.n_particles, "steps": summary.steps,
            "rebuilds": solver.rebuilds, "mean_iterations": solver.total_iterations / solver.solves,
            "ksp_setup_us": 1e6 * sec.get("KSP setup", 0.0) / ps,
            "ksp_solve_us": 1e6 * sec.get("KSP solve", 0.0) / ps,
@@ -77,7 +81,8 @@ def report(runs_dir):
         return
     series = {k: _gauges(r["gauges"]) for k, r in rows.items()}
     ref = series.get("k1_g0")
-    fields = ["variant", "rebuild_every", "rebuild_growth", "ksp_rtol", "particles", "steps",
+    fields = ["variant", "rebuild_every", "rebuild_growth", "ksp_rtol", "initial_guess",
+              "particles", "steps",
               "rebuilds", "mean_iterations", "ksp_setup_us", "ksp_solve_us", "ksp_us", "wall_s",
               "levels_rms_diff_over_H", "P1_rms_diff_over_rhogH"]
     with open(os.path.join(RESULTS, "pc_reuse.csv"), "w", newline="") as f:
@@ -92,7 +97,7 @@ def report(runs_dir):
                                          for k in ("H1", "H2", "H3", "H4")])) / H
                 dp = np.sqrt(np.nanmean((g["P1"][:m] - ref["P1"][:m]) ** 2)) / RHO_G_H
             w.writerow([name, r["rebuild_every"], r["rebuild_growth"], r["rtol"] or 1e-8,
-                        r["particles"], r["steps"], r["rebuilds"], f"{r['mean_iterations']:.2f}",
+                        r.get("initial_guess", "previous"), r["particles"], r["steps"], r["rebuilds"], f"{r['mean_iterations']:.2f}",
                         f"{r['ksp_setup_us']:.3f}", f"{r['ksp_solve_us']:.3f}",
                         f"{r['ksp_setup_us'] + r['ksp_solve_us']:.3f}", f"{r['wall_s']:.1f}",
                         f"{dl:.4f}", f"{dp:.4f}"])

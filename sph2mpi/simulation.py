@@ -201,11 +201,14 @@ class Simulation:
     def _sort_owned(self):
         """Order the owned particles by global id (at every frame): a restart from that frame
         deals them out in this order, so the two runs sum in the same order from there on; and
-        both build a new PPE preconditioner at their next step (a restart starts with one)."""
+        both build a new PPE preconditioner at their next step (a restart starts with one), and
+        both start the next solve from the frame's pressure (a frame does not hold the pressure's
+        rate, ``Particles.p_rate``)."""
         if self.stepper is not None:
             self.stepper.solver.invalidate()
         self._reorder_due = True                # column order at the next step, as after a restart
         P = self.particles
+        P.p_rate[:] = 0.0
         order = np.argsort(P.gid[:P.n_owned], kind="stable")
         if np.all(order[1:] > order[:-1]):
             return

@@ -34,7 +34,8 @@ def test_default_parses_to_the_dataclass_defaults():
     assert case.output_dir == Path("runs/case")
     assert dict(case.solver) == {"ksp_type": "gmres", "ksp_rtol": "1e-08", "ksp_max_it": "500",
                                  "pc_type": "hypre", "pc_hypre_type": "boomeramg",
-                                 "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0"}
+                                 "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0",
+                                 "initial_guess": "extrapolated"}
 
 
 def test_default_text_has_every_key_and_a_comment_for_each():
@@ -183,6 +184,7 @@ def test_solver_flattening_example():
     assert dict(case.solver) == {"ksp_type": "gmres", "ksp_rtol": "1e-08", "ksp_max_it": "500",
                                  "pc_type": "hypre", "pc_hypre_type": "boomeramg",
                                  "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0",
+                                 "initial_guess": "extrapolated",
                                  "pc_hypre_boomeramg_strong_threshold": "0.5"}
 
 
@@ -192,7 +194,8 @@ def test_solver_merges_over_the_default_and_converts_values():
     assert dict(case.solver) == {"ksp_type": "bcgs", "ksp_rtol": "1e-08", "ksp_max_it": "500",
                                  "pc_type": "hypre", "pc_hypre_type": "boomeramg", "ksp_monitor": "",
                                  "pc_hypre_boomeramg_agg_nl": "1", "ksp_initial_guess_nonzero": "true",
-                                 "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0"}
+                                 "pc_rebuild_every": "10", "pc_rebuild_growth": "2.0",
+                                 "initial_guess": "extrapolated"}
 
 
 # --- errors: every bad case names its key path in a one-line message ------------------------------

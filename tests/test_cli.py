@@ -160,6 +160,8 @@ BAD = [
      "solver: -ppe_pc_rebuild_every must be an integer >= 1", ["got 'often'"]),
     ("pc-rebuild-growth-negative", "solver: {{pc_rebuild_growth: -1}}\n" + SAFE,
      "solver: -ppe_pc_rebuild_growth must be a number >= 0", ["got '-1'"]),
+    ("unknown-initial-guess", "solver: {{initial_guess: zero}}\n" + SAFE,
+     "solver: -ppe_initial_guess must be one of previous, extrapolated", ["got 'zero'"]),
     ("negative-reorder", "parallel: {{reorder_every: -5}}\n" + SAFE,
      "parallel.reorder_every", ["got -5"]),
 ]

@@ -26,6 +26,8 @@ from sph2mpi.scene.layout import Region, build_scene
 
 class DirectSolver:
     iterations = 0
+    initial_guess = "previous"
+    rtol = 0.0
     def solve_local(self, system, guess, halo, step=-1, time=0.0):
         n = len(system.rhs)
         A = sp.csr_matrix((system.data, halo.ppe_rows[system.indices], system.indptr), shape=(n, n))

@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from sph2mpi.core import operators as op
+from sph2mpi.core.particles import Particles
+from sph2mpi.isph import pressure
+from sph2mpi.parallel import slabs
 from sph2mpi.parallel.pressure_solver import PPEError, PressureSolver
+from sph2mpi.simulation import load_case
+
+import scenes
 
 from lattice import interior, jittered_lattice, stencil
 
@@ -195,3 +201,60 @@ def test_a_failed_solve_with_a_kept_preconditioner_is_solved_again_with_a_new_on
     assert (ksp.retries, ksp.rebuilds) == (1, 2) and ksp.iterations <= 10
     assert np.abs(p[~mask] - p_ex[~mask]).max() < 1e-8
     ksp.destroy()
+
+
+def test_initial_guesses_and_the_rate_they_extrapolate_with():
+    p, rate = np.array([1.0, 2.0, -4.0]), np.array([10.0, 0.0, -2.0])
+    np.testing.assert_array_equal(pressure.initial_guess(p, rate, 0.1, "previous"), p)
+    np.testing.assert_allclose(pressure.initial_guess(p, rate, 0.1, "extrapolated"),
+                               [2.0, 2.0, -4.2], rtol=1e-15)
+    new = np.array([3.0, 2.0, -5.0])
+    np.testing.assert_allclose(pressure.pressure_rate(new, p, 0.5, True), [4.0, 0.0, -2.0])
+    np.testing.assert_array_equal(pressure.pressure_rate(new, p, 0.5, False), 0.0)
+    np.testing.assert_allclose(pressure.pressure_rate(new, p, 0.5, True, resolved=1.0),
+                               [4.0, 0.0, 0.0])      # a change within the tolerance: no rate
+
+
+def test_the_pressure_rate_moves_with_its_particles():
+    """Reorders, ghost layers and migration carry ``p_rate`` with the particle (the MPI pack)."""
+    n = 7
+    P = Particles(np.random.default_rng(1).normal(size=(n, 2)), np.zeros((n, 2)), np.ones(n),
+                  np.zeros(n, np.int8), np.arange(n) + 10, np.ones(n), p_rate=np.arange(n) * 1.5)
+    rows = np.array([4, 0, 6])
+    np.testing.assert_array_equal(P.subset(rows).p_rate, P.p_rate[rows])
+    np.testing.assert_array_equal(Particles.concatenate([P, P.subset(rows)]).p_rate,
+                                  np.concatenate((P.p_rate, P.p_rate[rows])))
+    Q = slabs._unpack(slabs._pack(P))
+    for name in ("x", "v", "p", "kind", "gid", "vol", "p_rate"):
+        np.testing.assert_array_equal(getattr(Q, name), getattr(P, name))
+    assert np.array_equal(Particles(P.x, P.v, P.p, P.kind, P.gid, P.vol).p_rate, np.zeros(n))
+
+
+def _pressures(tmp_path, guess, steps):
+    sim = load_case(scenes.dam_over_bump(tmp_path / guess, solver={"initial_guess": guess}))
+    its, rate_error = [], 0.0
+    for k in range(steps):
+        before = sim.particles
+        p_old = dict(zip(before.gid[:before.n_owned], before.p[:before.n_owned]))
+        info = sim.step()
+        its.append(info.ksp_iterations)
+        P = sim.particles
+        old = np.array([p_old[g] for g in P.gid])
+        measured = k > 0 and info.ksp_iterations > 0
+        resolved = float(sim.case.solver["ksp_rtol"]) * np.max(np.abs(P.p))
+        expect = np.where(measured & (np.abs(P.p - old) > resolved), (P.p - old) / info.dt, 0.0)
+        rate_error = max(rate_error, float(np.max(np.abs(P.p_rate - expect))))
+    order = np.argsort(sim.particles.gid)
+    return sim.particles.p[order], np.array(its), rate_error
+
+
+def test_an_extrapolated_guess_takes_fewer_iterations_to_the_same_pressure(tmp_path):
+    """``solver.initial_guess``: the dam over a bump for 40 steps (the impact on the bump),
+    solved to the case's rtol 1e-8 from p^n and from p^n + dt dp/dt: the same pressures within
+    the solve's tolerance, fewer iterations from the extrapolated guess, and the rate each
+    particle carries is its last step's."""
+    p_prev, its_prev, err_prev = _pressures(tmp_path, "previous", 40)
+    p_ext, its_ext, err_ext = _pressures(tmp_path, "extrapolated", 40)
+    assert err_prev < 1e-9 and err_ext < 1e-9
+    assert np.max(np.abs(p_ext - p_prev)) < 1e-5 * np.max(np.abs(p_prev))
+    assert its_ext[1:].sum() < 0.9 * its_prev[1:].sum()

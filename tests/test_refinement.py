@@ -32,7 +32,7 @@ def particles(x, z, vol, v=None, kind=None):
     v = np.random.default_rng(3).normal(size=(n, 2)) if v is None else v
     kind = np.full(n, FLUID) if kind is None else kind
     return Particles(np.column_stack((x, z)), v, np.linspace(1.0, 2.0, n), kind, np.arange(n),
-                     np.asarray(vol, float))
+                     np.asarray(vol, float), p_rate=np.linspace(-3.0, 5.0, n))
 
 
 def real_mass_and_momentum(P, T):
@@ -49,6 +49,8 @@ def test_split_children_share_the_parent_and_sit_a_quarter_cell_above_and_below(
     np.testing.assert_array_equal(lo.vol + up.vol, P.vol)
     np.testing.assert_array_equal(lo.v, P.v)
     np.testing.assert_array_equal(up.v, P.v)
+    for child in (lo, up):                           # the PPE's guess: the parent's rate
+        np.testing.assert_array_equal(child.p_rate, P.p_rate)
     q = P.vol / (4 * DX)
     zl, zu = T.to_analysis(x, lo.x[:, 1]), T.to_analysis(x, up.x[:, 1])
     np.testing.assert_allclose(zu - zl, 2 * q, rtol=1e-12)
@@ -102,6 +104,9 @@ def test_merges_keep_mass_and_momentum_to_round_off():
     assert abs(m1 / m0 - 1) < 1e-14
     np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-14 * np.abs(p0).max())
     np.testing.assert_array_equal(M.gid, np.minimum(i, j))
+    Vi, Vj = T.volume_real(P.x[i, 0], P.vol[i]), T.volume_real(P.x[j, 0], P.vol[j])
+    np.testing.assert_allclose(M.p_rate, (Vi * P.p_rate[i] + Vj * P.p_rate[j]) / (Vi + Vj),
+                               rtol=1e-14)
 
 
 def reference_pairs(pos, gid, vol, cand, cap, radius):

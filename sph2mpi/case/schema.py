@@ -442,7 +442,10 @@ SOLVER_DEFAULTS = {"ksp_type": ("gmres", "Krylov method (the PPE matrix is non-s
                                         "kept (1: rebuilt every step; docs/performance.md)"),
                    "pc_rebuild_growth": (2.0, "sph2mpi's: rebuilt sooner when a solve takes more "
                                          "than this times the iterations of the one that built "
-                                         "it (0: never sooner)")}
+                                         "it (0: never sooner)"),
+                   "initial_guess": ("extrapolated", "sph2mpi's: the solve starts from the last "
+                                     "step's pressure (previous) or from it plus dt times its "
+                                     "last rate (extrapolated)")}
 
 
 def option_value(value) -> str:

@@ -16,7 +16,10 @@ KIND_NAMES = {FLUID: "fluid", WALL: "wall"}
 @dataclass(eq=False)
 class Particles:
     """Struct of arrays: real position ``x (N, 2)``, velocity ``v (N, 2)``, pressure ``p``, ``kind``,
-    global id ``gid``, analysis-space volume ``vol`` (``V_hat``), and the owned-row count."""
+    global id ``gid``, analysis-space volume ``vol`` (``V_hat``), the owned-row count, and
+    ``p_rate``, the pressure's rate of change over the last step (Pa/s; zeros unless given): the
+    PPE's extrapolated initial guess (:func:`sph2mpi.isph.pressure.initial_guess`). It is not
+    written to frames: a frame zeroes it, so a restart from the frame steps as the run did."""
 
     x: np.ndarray
     v: np.ndarray
@@ -25,12 +28,15 @@ class Particles:
     gid: np.ndarray
     vol: np.ndarray
     n_owned: int = field(default=-1)
+    p_rate: np.ndarray = None
 
     def __post_init__(self):
         n = len(self.x)
         if self.n_owned < 0:
             self.n_owned = n
-        for name in ("v", "p", "kind", "gid", "vol"):
+        if self.p_rate is None:
+            self.p_rate = np.zeros(n)
+        for name in ("v", "p", "kind", "gid", "vol", "p_rate"):
             if len(getattr(self, name)) != n:
                 raise ValueError(f"Particles.{name} has {len(getattr(self, name))} rows, x has {n}")
 
@@ -46,13 +52,15 @@ class Particles:
     def subset(self, rows):
         """A copy with only the given rows (all of them owned)."""
         return Particles(self.x[rows].copy(), self.v[rows].copy(), self.p[rows].copy(),
-                         self.kind[rows].copy(), self.gid[rows].copy(), self.vol[rows].copy())
+                         self.kind[rows].copy(), self.gid[rows].copy(), self.vol[rows].copy(),
+                         p_rate=self.p_rate[rows].copy())
 
     @staticmethod
     def concatenate(parts):
         """Stack particle sets (all rows owned)."""
         return Particles(*(np.concatenate([getattr(q, k) for q in parts])
-                           for k in ("x", "v", "p", "kind", "gid", "vol")))
+                           for k in ("x", "v", "p", "kind", "gid", "vol")),
+                         p_rate=np.concatenate([q.p_rate for q in parts]))
 
 
 def padded(a, n_total):

@@ -202,7 +202,8 @@ def children(P, rows, transform, dx, offset=None, lift=None):
         pos = np.column_stack((xc, T.to_real(xc, zh + lift + sign * offset[:, 1])))
         out.append(Particles(pos, P.v[rows].copy(), P.p[rows].copy(), P.kind[rows].copy(),
                              P.gid[rows].copy(),
-                             np.where(xc == x, 0.5 * vol, T.alpha(xc) * 0.5 * T.volume_real(x, vol))))
+                             np.where(xc == x, 0.5 * vol, T.alpha(xc) * 0.5 * T.volume_real(x, vol)),
+                             p_rate=P.p_rate[rows].copy()))
     return out
 
 
@@ -217,8 +218,9 @@ def merged(P, i, j, transform):
     x = wi * P.x[i] + wj * P.x[j]
     v = wi * P.v[i] + wj * P.v[j]
     p = wi[:, 0] * P.p[i] + wj[:, 0] * P.p[j]
+    rate = wi[:, 0] * P.p_rate[i] + wj[:, 0] * P.p_rate[j]
     return Particles(x, v, p, P.kind[i].copy(), np.minimum(P.gid[i], P.gid[j]),
-                     V * T.alpha(x[:, 0]))
+                     V * T.alpha(x[:, 0]), p_rate=rate)
 
 
 def refine(G, transform, dx, above, below, d_ds, new_ids):

@@ -140,11 +140,23 @@ class ISPH:
                                        c.physics, fs_p, c.stabilisation.gamma, self.dx, dt, dt_n,
                                        dynamic,  # the first step: incompressible (p^0 = 0)
                                        0.0 if step_no == 0 else c.stabilisation.sound_speed, P.p)
-            P.p[:n] = self.solver.solve_local(system, P.p[:n], halo, *made)
+            p_old = P.p[:n].copy()
+            guess = pressure.initial_guess(p_old, P.p_rate[:n], dt, self.solver.initial_guess)
+            P.p[:n] = self.solver.solve_local(system, guess, halo, *made)
+            resolved = self.solver.rtol * halo.max(float(np.max(np.abs(P.p[:n]), initial=0.0)))
+            P.p_rate[:n] = pressure.pressure_rate(P.p[:n], p_old, dt,
+                                                  step_no > 0 and self.solver.iterations > 0,
+                                                  resolved)
             halo.refresh(P.p)
         with phase("correction"):
             vnew = correction.correct(vstar, ops.pressure_gradient(P.p), fluid, c.physics.rho, dt)
         v_adv = self._stabilise(P, fluid, st, ops, walls, vnew, dt, halo)
+        counts = [int(k) for k in halo.sum(np.array([fs.surface.sum(), fs.splash.sum(),
+                                                     ops.grad1.n_fallback, ops.hessian.n_fallback],
+                                                    dtype=np.int64))]
+        # the step's stencil and operators go before OPS builds its own: the step's peak memory
+        # (2.07 -> 1.89 kB per particle of numpy arrays on the step bench, docs/performance.md)
+        del st, ops, walls, system, vstar, vnew, div
         with phase("advection"):
             alpha_before = T.alpha(P.x[:n, 0].copy())
             advection.move(P, v_adv, fo, dt)
@@ -156,9 +168,7 @@ class ISPH:
         with phase("checks"):
             self._check(P, fo, made[1], made[0], halo)
             speed = halo.max(float(np.sqrt(np.max(np.sum(P.v[:n][fo] ** 2, axis=1), initial=0.0))))
-        return StepInfo(dt, self.solver.iterations, int(halo.sum(int(fs.surface.sum()))),
-                        int(halo.sum(int(fs.splash.sum()))), int(halo.sum(ops.grad1.n_fallback)),
-                        int(halo.sum(ops.hessian.n_fallback)), speed)
+        return StepInfo(dt, self.solver.iterations, *counts, speed)
 
     # ------------------------------------------------------------------------------------------
     def _stabilise(self, P, fluid, st, ops, walls, vnew, dt, halo):

@@ -16,7 +16,8 @@ command line can initialise it first with its own options (``petsc4py.init(argv)
   block and are written into the options database only where the command line did not set the
   same option, then ``setFromOptions`` runs once, so ``-ppe_ksp_type bcgs`` or
   ``-ppe_pc_hypre_boomeramg_strong_threshold 0.5`` on the command line win.
-* The previous pressure is the initial guess; after each solve the converged reason is checked
+* The initial guess is the caller's (the previous pressure, or extrapolated from it:
+  ``-ppe_initial_guess``, this module's option); after each solve the converged reason is checked
   and a diverged or stalled solve raises :class:`PPEError` with step, time, reason and residual.
 * The assembly, KSP setup and KSP solve are phases of :mod:`sph2mpi.parallel.profiling` (PETSc
   log events in ``-log_view``).
@@ -28,6 +29,10 @@ from numba import njit
 from sph2mpi.parallel.profiling import phase
 
 PREFIX = "ppe_"
+
+#: ``-ppe_initial_guess`` (sph2mpi's option): the PPE's starting pressure
+#: (:func:`sph2mpi.isph.pressure.initial_guess`)
+GUESSES = ("previous", "extrapolated")
 
 
 def petsc():
@@ -202,6 +207,8 @@ class PressureSolver:
         self.rebuild_every = _own_option(self.ksp.getOptionsPrefix(), "pc_rebuild_every", int, 1)
         self.rebuild_growth = _own_option(self.ksp.getOptionsPrefix(), "pc_rebuild_growth",
                                           float, 0.0)
+        self.initial_guess = _own_option(self.ksp.getOptionsPrefix(), "initial_guess", GUESSES,
+                                         GUESSES[0])
         if self.ksp.getType() == "preonly":
             self.rebuild_every = 1       # no iterations to correct a kept factorization with
 
@@ -224,6 +231,11 @@ class PressureSolver:
         grown = self.rebuild_growth > 0 and self.iterations > self.rebuild_growth * max(
             self._built_iterations, 1)
         return not grown
+
+    @property
+    def rtol(self):
+        """The solve's relative tolerance (``-ppe_ksp_rtol``)."""
+        return self.ksp.getTolerances()[0]
 
     @property
     def ksp_type(self):
@@ -347,11 +359,17 @@ class PressureSolver:
 
 def _own_option(prefix, name, kind, default):
     """An option of this module in the PETSc database (``-ppe_pc_rebuild_every``, ...; read, so
-    not reported as unused), as ``kind``; raises :class:`SolverOptionsError` naming it."""
+    not reported as unused), as ``kind`` (``int``, ``float`` or a tuple of the allowed words);
+    raises :class:`SolverOptionsError` naming it."""
     opts = petsc().Options(prefix)
     if not opts.hasName(name):
         return default
     text = opts.getString(name, "")
+    if isinstance(kind, tuple):
+        if text not in kind:
+            raise SolverOptionsError(f"solver: -{prefix}{name} must be one of "
+                                     f"{', '.join(kind)} (got {text!r})")
+        return text
     try:
         value = kind(text)
     except ValueError:

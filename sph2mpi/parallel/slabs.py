@@ -21,8 +21,8 @@ import numpy as np
 
 from sph2mpi.parallel.profiling import phase
 
-# packed particle row: x, z, u, w, p, vol, kind, gid (gid < 2**53 is exact in float64)
-_NCOL = 8
+# packed particle row: x, z, u, w, p, vol, kind, gid (gid < 2**53 is exact in float64), p_rate
+_NCOL = 9
 
 
 def _mpi():
@@ -349,10 +349,12 @@ def _pack(P):
     out[:, 5] = P.vol
     out[:, 6] = P.kind
     out[:, 7] = P.gid
+    out[:, 8] = P.p_rate
     return out
 
 
 def _unpack(a):
     from sph2mpi.core.particles import Particles
     return Particles(a[:, 0:2].copy(), a[:, 2:4].copy(), a[:, 4].copy(),
-                     a[:, 6].astype(np.int8), a[:, 7].astype(np.int64), a[:, 5].copy())
+                     a[:, 6].astype(np.int8), a[:, 7].astype(np.int64), a[:, 5].copy(),
+                     p_rate=a[:, 8].copy())
