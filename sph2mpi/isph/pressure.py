@@ -97,8 +97,8 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
 def initial_guess(p, rate, dt, kind):
     """The PPE solve's starting pressure for the owned rows (``solver.initial_guess``):
     ``previous``, the last step's ``p^n``; ``extrapolated``, ``p^n + dt (dp/dt)^n`` with the rate
-    each particle carries from its last step (:attr:`~sph2mpi.core.particles.Particles.p_rate`,
-    :func:`pressure_rate`; zero on a run's first step, after a frame and on a restart, where the
+    each particle carries from its last step (:attr:`~sph2mpi.core.particles.Particles.p_rate`;
+    zero after a frame and on a restart, and where :func:`pressure_rate` measured none, where the
     guess is ``p^n``). Both converge to the same tolerance; the extrapolated guess starts nearer
     the answer, so the solve takes fewer iterations (docs/performance.md)."""
     if kind == "previous":
@@ -113,9 +113,9 @@ def pressure_rate(p_new, p_old, dt, measured, resolved=0.0):
     first step, whose ``p^n`` is the layout's 0, not a pressure, and a solve that took no
     iteration (its guess was within the tolerance already, so ``p^{n+1}`` is the extrapolation
     itself). A change within the tolerance is the solve's noise: extrapolated, it drifts the
-    pressure of a still tank in one direction (with the compressible term, max |v| 5.9e-9 m/s
-    after 0.25 s against 5.6e-10 from ``p^n`` and 1.0e-10 with this rule;
-    tests/test_compressible.py)."""
+    pressure of a still tank in one direction (with the compressible term, max |v| after 0.25 s:
+    2.3e-9 m/s with a rate from every step, 5.9e-9 from every solve that iterated, 5.6e-10 from
+    ``p^n`` and 1.0e-10 with this rule; tests/test_compressible.py)."""
     if not measured:
         return np.zeros_like(p_new)
     change = p_new - p_old
