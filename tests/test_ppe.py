@@ -240,7 +240,7 @@ def _pressures(tmp_path, guess, steps):
         its.append(info.ksp_iterations)
         P = sim.particles
         old = np.array([p_old[g] for g in P.gid])
-        measured = k > 0 and info.ksp_iterations > 0
+        measured = guess == "extrapolated" and k > 0 and info.ksp_iterations > 0   # previous: 0
         resolved = float(sim.case.solver["ksp_rtol"]) * np.max(np.abs(P.p))
         expect = np.where(measured & (np.abs(P.p - old) > resolved), (P.p - old) / info.dt, 0.0)
         rate_error = max(rate_error, float(np.max(np.abs(P.p_rate - expect))))

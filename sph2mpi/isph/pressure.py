@@ -100,9 +100,10 @@ def initial_guess(p, rate, dt, kind):
     each particle carries from its last step (:attr:`~sph2mpi.core.particles.Particles.p_rate`;
     zero after a frame and on a restart, and where :func:`pressure_rate` measured none, where the
     guess is ``p^n``). Both converge to the same tolerance; the extrapolated guess starts nearer
-    the answer, so the solve takes fewer iterations (docs/performance.md)."""
+    the answer, so the solve takes fewer iterations (docs/performance.md). ``previous`` returns
+    ``p`` itself (the solver copies the guess into its own vector)."""
     if kind == "previous":
-        return p.copy()
+        return p
     return p + dt * rate
 
 

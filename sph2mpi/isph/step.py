@@ -143,10 +143,11 @@ class ISPH:
             p_old = P.p[:n].copy()
             guess = pressure.initial_guess(p_old, P.p_rate[:n], dt, self.solver.initial_guess)
             P.p[:n] = self.solver.solve_local(system, guess, halo, *made)
-            resolved = self.solver.rtol * halo.max(float(np.max(np.abs(P.p[:n]), initial=0.0)))
-            P.p_rate[:n] = pressure.pressure_rate(P.p[:n], p_old, dt,
-                                                  step_no > 0 and self.solver.iterations > 0,
-                                                  resolved)
+            if self.solver.initial_guess == "extrapolated":     # (``previous`` keeps rate 0)
+                resolved = self.solver.rtol * halo.max(float(np.max(np.abs(P.p[:n]), initial=0.0)))
+                P.p_rate[:n] = pressure.pressure_rate(P.p[:n], p_old, dt,
+                                                      step_no > 0 and self.solver.iterations > 0,
+                                                      resolved)
             halo.refresh(P.p)
         with phase("correction"):
             vnew = correction.correct(vstar, ops.pressure_gradient(P.p), fluid, c.physics.rho, dt)
