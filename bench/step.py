@@ -3,6 +3,12 @@
     ./run bench step                 # ~2e4 and ~1e5 particles; writes bench/results/step.csv/.png
     ./run bench step --dx 0.0017142857142857143 0.0005 0.00017647058823529413 \
         --out bench/results/step_sizes.csv          # 1.1e4, 1.2e5 and 9.5e5 particles
+    ./run bench step --late 0.5 --out bench/results/step_late.csv   # after the impact
+
+``--late T``: the steps are timed from the state at t = T s (the surge has hit the far wall at
+about 0.3 s and climbs it) instead of t = 0. That state is a frame in ``--late-dir``
+(default runs/step_late), made by running the scene to T the first time (122,418 particles:
+about an hour on one core) and restarted from after.
 
 Scene: a dam break (water column H x 2H in a tank 5H wide, released at rest), proposed scheme,
 OPS + DS + XSPH on, gamma = 0.01, PPE solved by GMRES + BoomerAMG to rtol 1e-6 (the issue's
@@ -45,15 +51,33 @@ def dam_break(dx, H, tmp):
     }
 
 
-def run(dx, H, steps):
+def late_state(dx, H, T, directory):
+    """The run directory holding the scene's state at ``T`` (a frame at 0 and at T): made by
+    running the scene to T unless ``directory`` already holds it."""
+    from sph2mpi.io.frames import frame_files, read_frames
+    from sph2mpi.simulation import load_case
+    run_dir = os.path.join(directory, f"dx{dx:g}_H{H:g}_t{T:g}")
+    files = frame_files(run_dir) if os.path.isdir(run_dir) else []
+    if not files or abs(read_frames(files[-1])[0]["time"] - T) > 1e-12:
+        case = dam_break(dx, H, run_dir)
+        case["output"]["interval"] = T
+        print(f"making the state at t = {T} s in {run_dir}", file=sys.stderr, flush=True)
+        load_case(case).run(end=T, stream=sys.stderr)
+    return run_dir
+
+
+def run(dx, H, steps, late=None, late_dir=None):
     """One size, in this process: ``(particles, s per step, phases, KSP iterations, extras)``,
-    extras the scene build time, one frame's output time and the peak resident memory."""
+    extras the scene build time, one frame's output time and the peak resident memory; from t = 0,
+    or with ``late`` from the state at that time (:func:`late_state`)."""
     import resource
     from sph2mpi.parallel import profiling
     from sph2mpi.simulation import load_case
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         sim = load_case(dam_break(dx, H, tmp))
+        if late is not None:
+            sim.restart(late_state(dx, H, late, late_dir))
         build = time.perf_counter() - t0
         for _ in range(3):
             sim.step()
@@ -79,6 +103,9 @@ def main(argv=None):
     ap.add_argument("--H", type=float, default=0.12, help="water column width (height is 2H)")
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--out", default=os.path.join(HERE, "results", "step.csv"))
+    ap.add_argument("--late", type=float, help="time the steps from the state at this time [s]")
+    ap.add_argument("--late-dir", default=os.path.join(os.path.dirname(HERE), "runs", "step_late"),
+                    help="where the late states are kept (made once)")
     ap.add_argument("--one", type=float, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     import petsc4py
@@ -86,13 +113,15 @@ def main(argv=None):
     from sph2mpi.runtime import tune_malloc
     tune_malloc()
     if args.one:
-        print(json.dumps(run(args.one, args.H, args.steps)))
+        print(json.dumps(run(args.one, args.H, args.steps, args.late, args.late_dir)))
         return 0
     rows = []
     for dx in args.dx:                         # each size in a process of its own (its memory)
         out = subprocess.run([sys.executable, os.path.abspath(__file__), "--one", repr(dx),
-                              "--H", repr(args.H), "--steps", str(args.steps)],
-                             capture_output=True, text=True, check=True).stdout
+                              "--H", repr(args.H), "--steps", str(args.steps),
+                              "--late-dir", args.late_dir]
+                             + ([] if args.late is None else ["--late", repr(args.late)]),
+                             stdout=subprocess.PIPE, text=True, check=True).stdout
         rows.append(json.loads(out.splitlines()[-1]))
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w", newline="") as f:

@@ -240,19 +240,6 @@ def grad1_apply_rows(kid, h, indptr, indices, diag, pos, vol, phi, det_min, min_
             out[i, 1] = (-b10 * sx + b00 * sz) / det
 
 
-@njit(cache=True)
-def kernel_sum_rows(kid, h, indptr, indices, diag, pos, vol, out):
-    """``sum_{j != i} V_j w_ij`` per row (the interpolation of a constant 1, self excluded)."""
-    for i in range(indptr.shape[0] - 1):
-        c = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            if j != i:
-                rx, rz, r, w, f = pair(kid, h, pos, i, j)
-                c += vol[j] * w
-        out[i] = c
-
-
 @njit(cache=True, inline="always")
 def er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz):
     sxx = 0.0

@@ -42,7 +42,7 @@ import scipy.sparse as sp
 from sph2mpi.core.kernels import Kernel
 from sph2mpi.core.neighbours import NeighborList
 from sph2mpi.core.operator_rows import (correction_rows, er_rows, grad1_apply_rows, grad1_rows,
-                                        interp_rows, kernel_sum_rows, moment_rows, pair_rows,
+                                        interp_rows, moment_rows, pair_rows,
                                         scan_rows, sph2_rows)
 
 GRAD1_DET_MIN = 0.1
@@ -280,14 +280,6 @@ def corrected_gradient(st, phi, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_N
     out = np.empty((st.nl.n_owned, 2))
     grad1_apply_rows(*st._args(), np.ascontiguousarray(phi, dtype=float), float(det_min),
                      int(min_neighbors), out)
-    return out
-
-
-def kernel_sum(st):
-    """``sum_{j != i} V_j w_ij`` of the owned rows: :func:`interpolation` (self excluded) of a
-    constant 1, without the matrix."""
-    out = np.empty(st.nl.n_owned)
-    kernel_sum_rows(*st._args(), out)
     return out
 
 

@@ -22,20 +22,27 @@ import numpy as np
 from numba import njit
 
 from sph2mpi.core.kernels import w_dwdr
-from sph2mpi.core.operators import corrected_gradient, gradient1, interpolation, kernel_sum
+from sph2mpi.core.operators import corrected_gradient, gradient1, interpolation
 from sph2mpi.core.particles import padded
 
 _COS30 = np.cos(np.pi / 6.0)
 
 
 class Shifting:
-    """OPS at the advected positions (its own neighbour list: the particles moved): the stencil
-    ``st``; its corrected gradient ``grad1`` and interpolation ``interp`` (self excluded) as
-    matrices are built only if asked for (the velocity correction): the concentration and the
-    normals are computed row by row."""
+    """OPS at the advected positions (its own neighbour list: the particles moved) in three
+    passes over the pairs: :meth:`concentration` (with, in the same pass, the tensile-corrected
+    ``grad C_i`` and the vicinity flags of the shift), :meth:`normals` (the corrected gradient of
+    ``C``, whose ghost values it needs) and :meth:`shift` (which walks the pairs only of surface
+    particles: their corner test needs the neighbours' normals). The stencil ``st``; its
+    corrected gradient ``grad1`` and interpolation ``interp`` (self excluded) as matrices are built
+    only if asked for (the velocity correction)."""
 
-    def __init__(self, st):
-        self.st = st
+    def __init__(self, st, surface, dx, cfg):
+        """``surface``: (n_total,) free-surface mask (ghosts included); ``cfg``: the case's
+        ``stabilisation.ops``."""
+        self.st, self.dx, self.cfg = st, float(dx), cfg
+        self.surface = np.ascontiguousarray(surface, dtype=np.bool_)
+        self._tensile = None
 
     @cached_property
     def grad1(self):
@@ -46,18 +53,36 @@ class Shifting:
         return interpolation(self.st, include_self=False)
 
     def concentration(self):
-        """``C_i = sum_j V_j w_ij`` of the owned rows, padded with zero ghost rows."""
-        return padded(kernel_sum(self.st), self.st.nl.n_total)
+        """``C_i = sum_{j != i} V_j w_ij`` of the owned rows, padded with zero ghost rows; keeps the
+        tensile-corrected gradient and the vicinity flags for :meth:`shift`."""
+        st, nl, cfg = self.st, self.st.nl, self.cfg
+        conc = np.zeros(nl.n_total)
+        grad = np.empty((nl.n_owned, 2))
+        near = np.empty(nl.n_owned, dtype=np.bool_)
+        w_dx, unused = w_dwdr(st.kernel.kid, self.dx, st.h)
+        _tensile_rows(st.kernel.kid, st.h, nl.indptr, nl.indices, st.pos, st.vol, self.surface,
+                      float(cfg.R), int(cfg.n), w_dx,
+                      st.kernel.support_radius(st.h) - 0.5 * self.dx, conc, grad, near)
+        self._tensile = grad, near
+        return conc
 
     def normals(self, conc):
         """Outward normals of the owned rows (``conc`` refreshed on the ghosts), padded:
         :func:`outward` of :func:`~sph2mpi.core.operators.corrected_gradient` of ``conc``."""
         return padded(outward(corrected_gradient(self.st, conc)), self.st.nl.n_total)
 
-    def shift(self, normal, surface, splash, fluid, speed_hat, dt, dx, cfg):
-        """The analysis shift of the owned rows (``cfg``: the case's ``stabilisation.ops``)."""
-        return ops_shift(self.st, normal, surface, splash, fluid, speed_hat, dt, dx, cfg.A, cfg.R,
-                         cfg.n, cfg.max_shift)
+    def shift(self, normal, splash, fluid, speed_hat, dt):
+        """The analysis shift of the owned rows, :func:`ops_shift`'s (after :meth:`concentration`)."""
+        if self._tensile is None:
+            raise RuntimeError("Shifting.shift needs Shifting.concentration first")
+        st, cfg = self.st, self.cfg
+        out = np.zeros((st.nl.n_owned, 2))
+        _shift_rows(st.nl.indptr, st.nl.indices, st.pos, self.surface,
+                    np.ascontiguousarray(splash, dtype=np.bool_),
+                    np.ascontiguousarray(fluid, dtype=np.bool_), np.ascontiguousarray(normal),
+                    np.ascontiguousarray(speed_hat, dtype=float), float(cfg.A) * st.h * dt,
+                    *self._tensile, cfg.max_shift * self.dx, out)
+        return out
 
     def apply(self, P, shift, fluid, transform):
         """Move the owned fluid rows (``fluid``: owned rows) by the analysis ``shift``."""
@@ -92,9 +117,9 @@ def outward(gC):
     return np.where(norm[:, None] > 0, -gC / np.where(norm > 0, norm, 1.0)[:, None], 0.0)
 
 
-def ops_shift(st, normal, surface, splash, movable, speed_hat, dt, dx, A=2.0, R=0.2, n=4,
-              max_shift=0.1):
-    """Analysis-space shift ``(n_owned, 2)`` of METHOD.md §7.1 for the owned rows.
+def ops_shift(st, normal, surface, splash, movable, speed_hat, dt, dx, cfg):
+    """Analysis-space shift ``(n_owned, 2)`` of METHOD.md §7.1 for the owned rows
+    (:class:`Shifting`'s first and last passes; ``normal`` made beforehand).
 
     Parameters
     ----------
@@ -102,30 +127,25 @@ def ops_shift(st, normal, surface, splash, movable, speed_hat, dt, dx, A=2.0, R=
     normal : (n_total, 2) outward normals (:meth:`Shifting.normals`, ghosts included).
     surface, splash, movable : (n_total,) bool masks (free surface, splash, fluid).
     speed_hat : (n_owned,) analysis-space speed |v_hat|; dt, dx : step and spacing.
-    A, R, n, max_shift : D = A h |v_hat| dt; tensile term R (w/W(dx))^n; limiter in units of dx.
+    cfg : ``stabilisation.ops``: ``A`` (D = A h |v_hat| dt), the tensile term ``R (w/W(dx))^n``
+        and ``max_shift``, the limiter in units of dx.
     """
-    nl = st.nl
-    out = np.zeros((nl.n_owned, 2))
-    w_dx, unused = w_dwdr(st.kernel.kid, dx, st.h)
-    _ops_rows(st.kernel.kid, st.h, nl.indptr, nl.indices, st.pos, st.vol,
-              np.ascontiguousarray(surface, dtype=np.bool_),
-              np.ascontiguousarray(splash, dtype=np.bool_),
-              np.ascontiguousarray(movable, dtype=np.bool_), np.ascontiguousarray(normal),
-              np.ascontiguousarray(speed_hat, dtype=float), float(A) * st.h * dt, float(R), int(n),
-              w_dx, st.kernel.support_radius(st.h) - 0.5 * dx, max_shift * dx, out)
-    return out
+    ops = Shifting(st, surface, dx, cfg)
+    ops.concentration()
+    return ops.shift(normal, splash, movable, speed_hat, dt)
 
 
 @njit(cache=True)
-def _ops_rows(kid, h, indptr, indices, pos, vol, surface, splash, movable, normal, speed, coef,
-              R, npow, w_dx, vicinity, limit, out):
+def _tensile_rows(kid, h, indptr, indices, pos, vol, surface, R, npow, w_dx, vicinity, conc,
+                  grad, near):
+    """Per owned row i: ``C_i`` (the interpolation of 1, self excluded), the
+    tensile-corrected ``grad C_i = sum_j V_j [1 + R (w_ij / W(dx))^n] grad w_ij`` and whether a
+    surface particle lies within ``vicinity``: one pass."""
     for i in range(indptr.shape[0] - 1):
-        if not movable[i] or splash[i]:
-            continue
+        c = 0.0
         gx = 0.0
         gz = 0.0
-        near_surface = False
-        corner = False
+        nearby = False
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
             if j == i:
@@ -134,22 +154,48 @@ def _ops_rows(kid, h, indptr, indices, pos, vol, surface, splash, movable, norma
             rz = pos[j, 1] - pos[i, 1]
             r = np.sqrt(rx * rx + rz * rz)
             w, dw = w_dwdr(kid, r, h)
+            c += vol[j] * w
             if r <= 0.0:
                 continue
             f = -dw / r * vol[j] * (1.0 + R * (w / w_dx) ** npow)
             gx += f * rx
             gz += f * rz
             if surface[j] and r < vicinity:
-                near_surface = True
-            if surface[i] and surface[j]:
+                nearby = True
+        conc[i] = c
+        grad[i, 0] = gx
+        grad[i, 1] = gz
+        near[i] = nearby
+
+
+@njit(cache=True)
+def _shift_rows(indptr, indices, pos, surface, splash, movable, normal, speed, coef, grad, near,
+                limit, out):
+    """``dr_i = -D_i grad C_i`` (tangential on and near the surface, zero at splash and surface
+    corners, limited to ``limit``) from :func:`_tensile_rows`' gradient and flags; only surface
+    rows walk their pairs (the corner test)."""
+    for i in range(indptr.shape[0] - 1):
+        if not movable[i] or splash[i]:
+            continue
+        if surface[i]:
+            corner = False
+            for p in range(indptr[i], indptr[i + 1]):
+                j = indices[p]
+                if j == i or not surface[j]:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                rz = pos[j, 1] - pos[i, 1]
+                if rx * rx + rz * rz <= 0.0:
+                    continue
                 if normal[i, 0] * normal[j, 0] + normal[i, 1] * normal[j, 1] < _COS30:
                     corner = True
-        if surface[i] and corner:
-            continue
+                    break
+            if corner:
+                continue
         d = coef * speed[i]
-        sx = -d * gx
-        sz = -d * gz
-        if surface[i] or near_surface:
+        sx = -d * grad[i, 0]
+        sz = -d * grad[i, 1]
+        if surface[i] or near[i]:
             nx = normal[i, 0]
             nz = normal[i, 1]
             dot = sx * nx + sz * nz

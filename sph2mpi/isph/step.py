@@ -229,12 +229,12 @@ class ISPH:
         and normals refreshed on the ghosts, the shift, optionally the velocity carried along."""
         c, T, n = self.case, self.transform, P.n_owned
         halo.refresh(P.x)                      # the owners moved the ghosts too
-        ops = Shifting(schemes.stencil(P, T, self.kernel, self.h, search=self.search))
+        ops = Shifting(schemes.stencil(P, T, self.kernel, self.h, search=self.search), surface,
+                       self.dx, c.stabilisation.ops)
         conc = halo.refresh(ops.concentration())
         normal = halo.refresh(ops.normals(conc))
         uh, wh = T.velocity_to_analysis(P.x[:n, 0], P.x[:n, 1], P.v[:n, 0], P.v[:n, 1])
-        shift = ops.shift(normal, surface, splash, fluid, np.hypot(uh, wh), dt, self.dx,
-                          c.stabilisation.ops)
+        shift = ops.shift(normal, splash, fluid, np.hypot(uh, wh), dt)
         f = fluid[:n]
         if c.stabilisation.ops.velocity_correction:   # v += (dr_hat . grad_hat) v
             v_ext = halo.refresh(Dummies(ops.interp, fluid).extended(halo.refresh(P.v.copy())))
