@@ -13,7 +13,9 @@ The runs (each through the command line, as a user runs it):
 * ``switches`` cases/hydrostatic_cosine_bottom.yaml, 60 steps, with the switches the others leave off
 * ``restart``  the dambreak run to t = 0.01 s, then ``--restart`` from its last frame to its end
 
-``compare`` exits 1 when any difference exceeds ``--tol`` (default 0: bit for bit).
+``compare`` exits 1 when any difference exceeds ``--tol`` (default 0: bit for bit). Each line
+gives the difference relative to the saved field's largest value, and that value beside the
+new one (in still water the velocities are round-off: their scale says more than the ratio).
 """
 
 import argparse
@@ -110,7 +112,9 @@ def main(argv=None):
             scale = max(float(np.abs(ref[key]).max()), 1e-300)
             d = float(np.abs(states[name][key] - ref[key]).max()) / scale
             worst = max(worst, d)
-            print(f"{name:9s} {key:9s} t = {float(ref['time']):.6g} s  max rel. difference {d:.3e}")
+            print(f"{name:9s} {key:9s} t = {float(ref['time']):.6g} s  max rel. difference {d:.3e}"
+                  f"  (largest |value| {scale:.3e} saved, "
+                  f"{float(np.abs(states[name][key]).max()):.3e} now)")
     print(f"largest relative difference {worst:.3e} (tolerance {a.tol:g})")
     missing = sorted(set(states) - compared)
     if missing:

@@ -5,8 +5,9 @@
         --out bench/results/step_sizes.csv          # 1.1e4, 1.2e5 and 9.5e5 particles
     ./run bench step --late 0.5 --out bench/results/step_late.csv   # after the impact
 
-``--late T``: the steps are timed from the state at t = T s (the surge has hit the far wall at
-about 0.3 s and climbs it) instead of t = 0. That state is a frame in ``--late-dir``
+``--late T``: the steps are timed from the state at t = T s (the surge hits the far wall at
+about 0.28 s and climbs it) instead of t = 0, with the walls of the shipped dam break
+(``domain.wall_source: impermeable``; with ``copy`` this scene stops at the impact, dx = 1.2 mm). That state is a frame in ``--late-dir``
 (default runs/step_late), made by running the scene to T the first time (122,418 particles:
 about an hour on one core) and restarted from after.
 
@@ -61,6 +62,7 @@ def late_state(dx, H, T, directory):
     if not files or abs(read_frames(files[-1])[0]["time"] - T) > 1e-12:
         case = dam_break(dx, H, run_dir)
         case["output"]["interval"] = T
+        case["domain"]["wall_source"] = "impermeable"
         print(f"making the state at t = {T} s in {run_dir}", file=sys.stderr, flush=True)
         load_case(case).run(end=T, stream=sys.stderr)
     return run_dir
@@ -75,7 +77,10 @@ def run(dx, H, steps, late=None, late_dir=None):
     from sph2mpi.simulation import load_case
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        sim = load_case(dam_break(dx, H, tmp))
+        case = dam_break(dx, H, tmp)
+        if late is not None:
+            case["domain"]["wall_source"] = "impermeable"
+        sim = load_case(case)
         if late is not None:
             sim.restart(late_state(dx, H, late, late_dir))
         build = time.perf_counter() - t0

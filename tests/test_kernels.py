@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sph2mpi.core.kernels import KERNELS, get_kernel, w_dwdr
+from sph2mpi.core.kernels import KERNELS, get_kernel, w_dwdr, w_f
 from sph2mpi.core.operators import gradient0
 
 from lattice import jittered_lattice, stencil
@@ -35,6 +35,11 @@ def test_derivative_matches_finite_difference_and_numba(name):
     np.testing.assert_allclose(nb[:, 1], k.dwdr(r, h), rtol=1e-13, atol=1e-13 * scale)
     assert k.w(k.support_radius(h), h) == 0.0 and k.w(2 * k.support_radius(h), h) == 0.0
     assert np.all(k.w(r, h) > 0) and np.all(k.dwdr(r, h) < 0)
+    # w_f: the value and F = -W'(r) / r of the pair loops, to round-off; zero beyond the support
+    wf = np.array([w_f(k.kid, ri, h) for ri in r])
+    np.testing.assert_allclose(wf[:, 0], k.w(r, h), rtol=1e-13, atol=1e-13 * k.w(0.0, h))
+    np.testing.assert_allclose(wf[:, 1], -k.dwdr(r, h) / r, rtol=1e-12)
+    assert w_f(k.kid, 1.0001 * k.support_radius(h), h) == (0.0, 0.0)
 
 
 @pytest.mark.parametrize("name", sorted(KERNELS))

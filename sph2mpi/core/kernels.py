@@ -3,8 +3,8 @@
 Each kernel is a :class:`Kernel` with its default smoothing-length ratio ``h_ratio = h / dx`` and
 its support radius ``support * h``. Values and radial derivatives are available twice: vectorised
 numpy (:meth:`Kernel.w`, :meth:`Kernel.dwdr`) for set-up code and tests, and as the numba-compiled
-scalar :func:`w_dwdr` that the operator row builders call inside their loops (dispatch by
-``Kernel.kid``). Both evaluate the same formulas; the tests check they agree.
+scalars :func:`w_dwdr` and :func:`w_f` that the row builders call inside their loops (dispatch by
+``Kernel.kid``). They evaluate the same formulas; the tests check they agree.
 
 Sign convention (METHOD.md §0): the kernel gradient with respect to the position of particle i is
 ``grad w_ij = -W'(r) r_ij / r`` with ``r_ij = r_j - r_i``, so ``r_ij . grad w_ij = -r W'(r) >= 0``.
@@ -55,6 +55,29 @@ def w_dwdr(kid, r, h):
             w += 15.0 * t1 ** 5
             dw -= 75.0 * t1 ** 4
     return s * w, s * dw / h
+
+
+@njit(cache=True, inline="always")
+def w_f(kid, r, h):
+    """Kernel value ``W(r, h)`` and ``F = -W'(r) / r`` (so ``grad w_ij = F r_ij``) for kernel id
+    ``kid`` (numba scalar), without dividing by ``r`` or ``h`` in the pair loop.
+
+    Wendland C2: ``F = 5 sigma / h^4 (1 - q/2)^3`` (:func:`w_dwdr`'s ``dW/dr`` is
+    ``-5 sigma q (1 - q/2)^3 / h^3``, and ``q = r / h``): a third fewer operations per pair in
+    the first pass of the operators than ``-dW/dr / r`` (docs/performance.md), equal to it to
+    round-off, and finite at ``r = 0``. Quintic spline: ``-dW/dr / r`` (at ``r = 0``, 0/0:
+    the callers skip coincident particles)."""
+    ih = 1.0 / h
+    q = r * ih
+    if kid == WENDLAND_C2:
+        if q >= 2.0:
+            return 0.0, 0.0
+        s = _SIGMA_WENDLAND * ih * ih
+        a = 1.0 - 0.5 * q
+        a3 = a * a * a
+        return s * a3 * a * (2.0 * q + 1.0), 5.0 * s * ih * ih * a3
+    w, dw = w_dwdr(kid, r, h)
+    return w, -dw / r
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ Each is checked against a numpy reference in tests/test_operators.py and tests/t
 import numpy as np
 from numba import njit
 
-from sph2mpi.core.kernels import w_dwdr
+from sph2mpi.core.kernels import w_dwdr, w_f
 
 _R_EPS = 1.0e-12  # coincident-particle guard, in units of h
 
@@ -19,9 +19,11 @@ def pair(kid, h, pos, i, j):
     rx = pos[j, 0] - pos[i, 0]
     rz = pos[j, 1] - pos[i, 1]
     r = np.sqrt(rx * rx + rz * rz)
-    w, dw = w_dwdr(kid, r, h)
-    f = -dw / r if r > _R_EPS * h else 0.0
-    return rx, rz, r, w, f
+    if r > _R_EPS * h:
+        w, f = w_f(kid, r, h)
+        return rx, rz, r, w, f
+    w, unused = w_dwdr(kid, r, h)
+    return rx, rz, r, w, 0.0
 
 
 @njit(cache=True)

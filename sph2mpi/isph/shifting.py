@@ -21,7 +21,7 @@ from functools import cached_property
 import numpy as np
 from numba import njit
 
-from sph2mpi.core.kernels import w_dwdr
+from sph2mpi.core.kernels import w_dwdr, w_f
 from sph2mpi.core.operators import corrected_gradient, gradient1, interpolation
 from sph2mpi.core.particles import padded
 
@@ -153,11 +153,13 @@ def _tensile_rows(kid, h, indptr, indices, pos, vol, surface, R, npow, w_dx, vic
             rx = pos[j, 0] - pos[i, 0]
             rz = pos[j, 1] - pos[i, 1]
             r = np.sqrt(rx * rx + rz * rz)
-            w, dw = w_dwdr(kid, r, h)
-            c += vol[j] * w
             if r <= 0.0:
+                w, unused = w_dwdr(kid, r, h)
+                c += vol[j] * w
                 continue
-            f = -dw / r * vol[j] * (1.0 + R * (w / w_dx) ** npow)
+            w, f = w_f(kid, r, h)
+            c += vol[j] * w
+            f *= vol[j] * (1.0 + R * (w / w_dx) ** npow)
             gx += f * rx
             gz += f * rz
             if surface[j] and r < vicinity:
