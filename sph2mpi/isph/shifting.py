@@ -21,7 +21,8 @@ from functools import cached_property
 import numpy as np
 from numba import njit
 
-from sph2mpi.core.kernels import w_dwdr, w_f
+from sph2mpi.core.kernels import w_dwdr
+from sph2mpi.core.operator_rows import pair
 from sph2mpi.core.operators import corrected_gradient, gradient1, interpolation
 from sph2mpi.core.particles import padded
 
@@ -135,12 +136,30 @@ def ops_shift(st, normal, surface, splash, movable, speed_hat, dt, dx, cfg):
     return ops.shift(normal, splash, movable, speed_hat, dt)
 
 
+@njit(cache=True, inline="always")
+def _ipow(x, n):
+    """``x ** n`` for an integer ``n >= 1``: by two squarings for the usual n = 4, else by
+    repeated squaring (libm's ``pow`` costs more than the rest of the tensile pair term)."""
+    if n == 4:
+        x2 = x * x
+        return x2 * x2
+    out = 1.0
+    while n > 0:
+        if n & 1:
+            out *= x
+        x *= x
+        n >>= 1
+    return out
+
+
 @njit(cache=True)
 def _tensile_rows(kid, h, indptr, indices, pos, vol, surface, R, npow, w_dx, vicinity, conc,
                   grad, near):
-    """Per owned row i: ``C_i`` (the interpolation of 1, self excluded), the
-    tensile-corrected ``grad C_i = sum_j V_j [1 + R (w_ij / W(dx))^n] grad w_ij`` and whether a
-    surface particle lies within ``vicinity``: one pass."""
+    """Per owned row i: ``C_i`` (the interpolation of 1, self excluded), the tensile-corrected
+    ``grad C_i = sum_j V_j [1 + R (w_ij / W(dx))^n] grad w_ij`` and whether a surface particle
+    lies within ``vicinity``: one pass (coincident particles, whose direction is undefined, add
+    to C only)."""
+    iw_dx = 1.0 / w_dx
     for i in range(indptr.shape[0] - 1):
         c = 0.0
         gx = 0.0
@@ -150,20 +169,12 @@ def _tensile_rows(kid, h, indptr, indices, pos, vol, surface, R, npow, w_dx, vic
             j = indices[p]
             if j == i:
                 continue
-            rx = pos[j, 0] - pos[i, 0]
-            rz = pos[j, 1] - pos[i, 1]
-            r = np.sqrt(rx * rx + rz * rz)
-            if r <= 0.0:
-                w, unused = w_dwdr(kid, r, h)
-                c += vol[j] * w
-                continue
-            w, f = w_f(kid, r, h)
+            rx, rz, r, w, f = pair(kid, h, pos, i, j)
             c += vol[j] * w
-            f *= vol[j] * (1.0 + R * (w / w_dx) ** npow)
+            f *= vol[j] * (1.0 + R * _ipow(w * iw_dx, npow))
             gx += f * rx
             gz += f * rz
-            if surface[j] and r < vicinity:
-                nearby = True
+            nearby |= surface[j] & (r < vicinity) & (f != 0.0)
         conc[i] = c
         grad[i, 0] = gx
         grad[i, 1] = gz
