@@ -75,15 +75,16 @@ def run(dx, H, steps, late=None, late_dir=None):
     import resource
     from sph2mpi.parallel import profiling
     from sph2mpi.simulation import load_case
+    state = None if late is None else late_state(dx, H, late, late_dir)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         case = dam_break(dx, H, tmp)
         if late is not None:
             case["domain"]["wall_source"] = "impermeable"
         sim = load_case(case)
-        if late is not None:
-            sim.restart(late_state(dx, H, late, late_dir))
-        build = time.perf_counter() - t0
+        if state is not None:
+            sim.restart(state)
+        build = time.perf_counter() - t0          # with a late state: the restart from it
         for _ in range(3):
             sim.step()
         profiling.reset()

@@ -138,3 +138,41 @@ def test_chain_rule_loop_matches_numpy():
     np.testing.assert_allclose(out[2], alpha[row] * g1.z.data, rtol=0,
                                atol=1e-13 * np.abs(g1.z.data).max())
     assert np.array_equal(st.nl.rows, row)
+
+
+@pytest.mark.parametrize("moments", ["analysis", "real"])
+def test_proposed_real_equals_proposed_set_and_chain_rule(moments):
+    """operators.proposed_real (the chain rule applied in SPH(2)'s row builder) gives the weights
+    of proposed_set followed by schemes.chain_rule bit for bit, under the sigma transform, with
+    analysis and real moments, with fallback rows (forced, and a sparse pair) and ghost columns."""
+    from sph2mpi.core.operators import Stencil
+    from sph2mpi.isph.schemes import chain_rule
+    T = TRANSFORMS["sigma"][0]
+    pos, vol = jittered_lattice(40, 20, 0.0125, jitter=0.25, seed=3)
+    pos = np.vstack(([[2.0, 0.1], [2.012, 0.1]], pos))              # two with few neighbours
+    vol = np.append([1.5e-4, 1.5e-4], vol)
+    n = 700
+    base = stencil(pos, vol, 0.0125, n_owned=n)
+    x, z = pos[:, 0], T.to_real(pos[:, 0], pos[:, 1])
+    if moments == "real":
+        factors = np.column_stack((np.broadcast_to(T.s(x[:n], z[:n]), (n,)), T.alpha(x[:n])))
+        st = Stencil(base.nl, base.pos, base.vol, base.kernel, base.h, moment_pos=np.column_stack(
+            (x, z)), moment_map=factors)
+    else:
+        st = base
+    force = np.zeros(n, dtype=bool)
+    force[::37] = True
+    alpha, s, c0 = (np.broadcast_to(a, (n,)).astype(float)
+                    for a in (T.alpha(x[:n]), T.s(x[:n], z[:n]), T.c0(x[:n], z[:n])))
+    g1, h2, w = op.proposed_set(st, force_fallback=force)
+    assert h2.n_fallback > force.sum() and np.abs(c0).max() > 0
+    c0_used = np.where(h2.fallback, c0, 0.0) if moments == "real" else c0
+    ref = [np.empty(st.nl.nnz) for _ in range(3)]
+    chain_rule(st.nl.indptr, h2.xx.data, h2.zz.data, h2.xz.data, g1.x.data, g1.z.data, alpha, s,
+               c0_used, *ref)
+    got = op.proposed_real(st, alpha, s, c0, force_fallback=force)
+    for a, b in zip((got.lap, got.dx, got.dz), ref):
+        assert np.array_equal(a.data, b)
+    assert np.array_equal(got.interp.data, w.data)
+    assert np.array_equal(got.grad1.fallback, g1.fallback)
+    assert np.array_equal(got.hessian.fallback, h2.fallback)

@@ -243,7 +243,9 @@ def grad1_apply_rows(kid, h, indptr, indices, diag, pos, vol, phi, det_min, min_
 
 
 @njit(cache=True, inline="always")
-def er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz):
+def er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz, off=0):
+    """Row i of :func:`er_rows`, entry ``p`` written at ``p - off`` (``off``: the row's start
+    when the outputs are a row's scratch)."""
     sxx = 0.0
     szz = 0.0
     sxz = 0.0
@@ -253,9 +255,9 @@ def er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz):
             continue
         rx, rz, r, w, f = pair(kid, h, pos, i, j)
         if f == 0.0:
-            out_xx[p] = 0.0
-            out_zz[p] = 0.0
-            out_xz[p] = 0.0
+            out_xx[p - off] = 0.0
+            out_zz[p - off] = 0.0
+            out_xz[p - off] = 0.0
             continue
         ex = rx / r
         ez = rz / r
@@ -263,15 +265,15 @@ def er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz):
         a = vf * (4.0 * ex * ex - 1.0)
         b = vf * (4.0 * ez * ez - 1.0)
         c = vf * 4.0 * ex * ez
-        out_xx[p] = a
-        out_zz[p] = b
-        out_xz[p] = c
+        out_xx[p - off] = a
+        out_zz[p - off] = b
+        out_xz[p - off] = c
         sxx += a
         szz += b
         sxz += c
-    out_xx[diag[i]] = -sxx
-    out_zz[diag[i]] = -szz
-    out_xz[diag[i]] = -sxz
+    out_xx[diag[i] - off] = -sxx
+    out_zz[diag[i] - off] = -szz
+    out_xz[diag[i] - off] = -sxz
 
 
 @njit(cache=True)
@@ -282,16 +284,30 @@ def er_rows(kid, h, indptr, indices, diag, pos, vol, out_xx, out_zz, out_xz):
 
 @njit(cache=True)
 def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, cond_max, min_nb,
-               out_xx, out_zz, out_xz, cond, fb, out_gx, out_gz):
+               out_xx, out_zz, out_xz, cond, fb, out_gx, out_gz, alpha, s, c0, c0_fallback_only):
     """SPH(2) weights; with ``out_gx`` not empty also the weights of eq. 10 with the given
-    ``L`` (:func:`grad1_rows`' second pass, the same arithmetic), in the first pass."""
+    ``L`` (:func:`grad1_rows`' second pass, the same arithmetic), in the first pass.
+
+    With ``alpha`` not empty (and ``out_gx``) the chain rule (:func:`chain_weights`, per-row
+    ``alpha``, ``s``, ``c0``; ``c0`` only on fallback rows if ``c0_fallback_only``) is applied to
+    each row as it is made: ``out_xx`` receives the real Laplacian, ``out_gx`` and ``out_gz`` the
+    real first derivatives, and the second derivatives stay in a row's scratch (``out_zz`` and
+    ``out_xz`` are not used)."""
     grad = out_gx.shape[0] > 0
+    chain = alpha.shape[0] > 0
     M = np.empty((3, 3))
     Mi = np.empty((3, 3))
-    Q = np.empty((3, 2))
     nmax = 0
     for i in range(indptr.shape[0] - 1):
         nmax = max(nmax, indptr[i + 1] - indptr[i])
+    if chain:                  # a row's second derivatives, before the chain rule
+        XX = np.empty(nmax)
+        ZZ = np.empty(nmax)
+        XZ = np.empty(nmax)
+    else:
+        XX = out_xx
+        ZZ = out_zz
+        XZ = out_xz
     # per-row scratch: r_ij, corrected kernel gradient Lgrad w_ij, kappa_ij (one kernel call/pair)
     RX = np.empty(nmax)
     RZ = np.empty(nmax)
@@ -304,6 +320,7 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
         l10 = L[i, 1, 0]
         l11 = L[i, 1, 1]
         a0 = indptr[i]
+        off = a0 if chain else 0
         # moments  m_ab = sum_k V_k a_ik b_ik Lgrad w_ik   (eq. 14), ab in {xx, zz, xz}
         mxx0 = mxx1 = mzz0 = mzz1 = mxz0 = mxz1 = 0.0
         sgx = sgz = 0.0
@@ -348,9 +365,10 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
         if grad:
             out_gx[diag[i]] = -sgx
             out_gz[diag[i]] = -sgz
-        # M_i = sum_j V_j kappa q p^T (eq. 12),  Q_i = sum_j V_j kappa q r^T
-        M[:, :] = 0.0
-        Q[:, :] = 0.0
+        # M_i = sum_j V_j kappa q p^T (eq. 12),  Q_i = sum_j V_j kappa q r^T, summed in scalars
+        # (in registers: the arrays' loads and stores cost a third of the row builder)
+        m00 = m01 = m02 = m10 = m11 = m12 = m20 = m21 = m22 = 0.0
+        q00 = q01 = q10 = q11 = q20 = q21 = 0.0
         for p in range(a0, indptr[i + 1]):
             k = p - a0
             if KA[k] == 0.0:
@@ -364,29 +382,50 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
             p0 = q0 - (rx * mxx0 + rz * mxx1)
             p1 = q1 - (rx * mzz0 + rz * mzz1)
             p2 = q2 - (rx * mxz0 + rz * mxz1)
-            M[0, 0] += vk * q0 * p0
-            M[0, 1] += vk * q0 * p1
-            M[0, 2] += vk * q0 * p2
-            M[1, 0] += vk * q1 * p0
-            M[1, 1] += vk * q1 * p1
-            M[1, 2] += vk * q1 * p2
-            M[2, 0] += vk * q2 * p0
-            M[2, 1] += vk * q2 * p1
-            M[2, 2] += vk * q2 * p2
-            Q[0, 0] += vk * q0 * rx
-            Q[0, 1] += vk * q0 * rz
-            Q[1, 0] += vk * q1 * rx
-            Q[1, 1] += vk * q1 * rz
-            Q[2, 0] += vk * q2 * rx
-            Q[2, 1] += vk * q2 * rz
+            m00 += vk * q0 * p0
+            m01 += vk * q0 * p1
+            m02 += vk * q0 * p2
+            m10 += vk * q1 * p0
+            m11 += vk * q1 * p1
+            m12 += vk * q1 * p2
+            m20 += vk * q2 * p0
+            m21 += vk * q2 * p1
+            m22 += vk * q2 * p2
+            q00 += vk * q0 * rx
+            q01 += vk * q0 * rz
+            q10 += vk * q1 * rx
+            q11 += vk * q1 * rz
+            q20 += vk * q2 * rx
+            q21 += vk * q2 * rz
+        M[0, 0] = m00
+        M[0, 1] = m01
+        M[0, 2] = m02
+        M[1, 0] = m10
+        M[1, 1] = m11
+        M[1, 2] = m12
+        M[2, 0] = m20
+        M[2, 1] = m21
+        M[2, 2] = m22
         c = inv3_cond(M, Mi)
         cond[i] = c
         nnb = indptr[i + 1] - a0 - 1
         if force[i] or nnb < min_nb or not c <= cond_max:
             fb[i] = True
-            er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz)
+            er_row(kid, h, indptr, indices, diag, pos, vol, i, XX, ZZ, XZ, off)
+            if chain:
+                _chain_row(a0, indptr[i + 1], XX, ZZ, XZ, out_gx, out_gz, alpha[i], s[i], c0[i],
+                           out_xx)
             continue
         fb[i] = False
+        n00 = Mi[0, 0]
+        n01 = Mi[0, 1]
+        n02 = Mi[0, 2]
+        n10 = Mi[1, 0]
+        n11 = Mi[1, 1]
+        n12 = Mi[1, 2]
+        n20 = Mi[2, 0]
+        n21 = Mi[2, 1]
+        n22 = Mi[2, 2]
         # c_ij = 2 M^-1 V_j (kappa q - Q Lgrad w)   (linear form of eq. 11); b = [xx, zz, 2xz]
         sxx = 0.0
         szz = 0.0
@@ -394,31 +433,52 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
         for p in range(a0, indptr[i + 1]):
             k = p - a0
             if KA[k] == 0.0:
-                out_xx[p] = 0.0
-                out_zz[p] = 0.0
-                out_xz[p] = 0.0
+                XX[p - off] = 0.0
+                ZZ[p - off] = 0.0
+                XZ[p - off] = 0.0
                 continue
             rx = RX[k]
             rz = RZ[k]
             tx = TX[k]
             tz = TZ[k]
             kap = KA[k]
-            y0 = kap * rx * rx - (Q[0, 0] * tx + Q[0, 1] * tz)
-            y1 = kap * rz * rz - (Q[1, 0] * tx + Q[1, 1] * tz)
-            y2 = kap * rx * rz - (Q[2, 0] * tx + Q[2, 1] * tz)
-            s = 2.0 * vol[indices[p]]
-            a = s * (Mi[0, 0] * y0 + Mi[0, 1] * y1 + Mi[0, 2] * y2)
-            b = s * (Mi[1, 0] * y0 + Mi[1, 1] * y1 + Mi[1, 2] * y2)
-            d = 0.5 * s * (Mi[2, 0] * y0 + Mi[2, 1] * y1 + Mi[2, 2] * y2)
-            out_xx[p] = a
-            out_zz[p] = b
-            out_xz[p] = d
+            y0 = kap * rx * rx - (q00 * tx + q01 * tz)
+            y1 = kap * rz * rz - (q10 * tx + q11 * tz)
+            y2 = kap * rx * rz - (q20 * tx + q21 * tz)
+            v2 = 2.0 * vol[indices[p]]
+            a = v2 * (n00 * y0 + n01 * y1 + n02 * y2)
+            b = v2 * (n10 * y0 + n11 * y1 + n12 * y2)
+            d = 0.5 * v2 * (n20 * y0 + n21 * y1 + n22 * y2)
+            XX[p - off] = a
+            ZZ[p - off] = b
+            XZ[p - off] = d
             sxx += a
             szz += b
             sxz += d
-        out_xx[diag[i]] = -sxx
-        out_zz[diag[i]] = -szz
-        out_xz[diag[i]] = -sxz
+        XX[diag[i] - off] = -sxx
+        ZZ[diag[i] - off] = -szz
+        XZ[diag[i] - off] = -sxz
+        if chain:
+            _chain_row(a0, indptr[i + 1], XX, ZZ, XZ, out_gx, out_gz, alpha[i], s[i],
+                       0.0 if c0_fallback_only else c0[i], out_xx)
+
+
+@njit(cache=True, inline="always")
+def chain_weights(hxx, hzz, hxz, g1x, g1z, a, t, si, ci):
+    """One entry's real-space weights from the analysis ones (METHOD.md eqs. 18-21):
+    ``lap = xx + t zz + 2 s xz + c0 g1z`` (``t = alpha^2 + s^2``), ``dx = g1x + s g1z``,
+    ``dz = alpha g1z``."""
+    return hxx + t * hzz + 2.0 * si * hxz + ci * g1z, g1x + si * g1z, a * g1z
+
+
+@njit(cache=True, inline="always")
+def _chain_row(a0, a1, XX, ZZ, XZ, gx, gz, a, si, ci, lap):
+    """:func:`chain_weights` over one row: second derivatives from the row's scratch, the
+    first-order weights in place."""
+    t = a * a + si * si
+    for p in range(a0, a1):
+        k = p - a0
+        lap[p], gx[p], gz[p] = chain_weights(XX[k], ZZ[k], XZ[k], gx[p], gz[p], a, t, si, ci)
 
 
 @njit(cache=True)

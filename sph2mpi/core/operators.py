@@ -266,9 +266,48 @@ def proposed_set(st, force_fallback=None):
     cond = np.empty(n)
     fb2 = np.empty(n, dtype=np.bool_)
     sph2_rows(*st._args(), *st._moment_args(), L, force, SPH2_COND_MAX, SPH2_MIN_NEIGHBORS,
-              dxx, dzz, dxz, cond, fb2, dx, dz)
+              dxx, dzz, dxz, cond, fb2, dx, dz, _NONE, _NONE, _NONE, False)
     return (Gradient(st.csr(dx), st.csr(dz), L, fb1),
             Hessian(st.csr(dxx), st.csr(dzz), st.csr(dxz), fb2, cond), st.csr(w))
+
+
+@dataclass(frozen=True, eq=False)
+class RealOperators:
+    """:func:`proposed_real`'s result: the real Laplacian ``lap``, the real first derivatives
+    ``dx``, ``dz``, the interpolation ``interp`` (self excluded) and which rows of eq. 10 and of
+    SPH(2) fell back (``grad1``, ``hessian``)."""
+
+    lap: sp.csr_matrix
+    dx: sp.csr_matrix
+    dz: sp.csr_matrix
+    interp: sp.csr_matrix
+    grad1: FallbackReport
+    hessian: FallbackReport
+
+
+def proposed_real(st, alpha, s, c0, force_fallback=None):
+    """:func:`proposed_set` with the transform's chain rule (METHOD.md eqs. 18-21; per owned row
+    ``alpha``, ``s`` and ``c0``) applied to each row as it is made, so that the analysis second
+    derivatives are never stored: the real Laplacian ``xx + (alpha^2 + s^2) zz + 2 s xz + c0 g1z``
+    and derivatives ``(g1x + s g1z, alpha g1z)``. With real moments (``Stencil.real_moments``)
+    ``c0`` applies to the rows whose second derivatives fell back only (the others hold the
+    map's curvature in their moments). The numbers of :func:`proposed_set` followed by
+    :func:`sph2mpi.isph.schemes.chain_rule`, bit for bit (tests/test_transformed_operators.py),
+    with two fewer arrays of weights and one pass fewer."""
+    n, nnz = st.nl.n_owned, st.nl.nnz
+    force = _force_mask(force_fallback, n)
+    L = np.empty((n, 2, 2))
+    fb1 = np.empty(n, dtype=np.bool_)
+    B, unused, unused, w = st.first_pass
+    correction_rows(st.nl.indptr, B, force, GRAD1_DET_MIN, GRAD1_MIN_NEIGHBORS, L, fb1)
+    lap, dx, dz = (np.empty(nnz) for _ in range(3))
+    cond = np.empty(n)
+    fb2 = np.empty(n, dtype=np.bool_)
+    rows = [np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=float) for a in (alpha, s, c0)]
+    sph2_rows(*st._args(), *st._moment_args(), L, force, SPH2_COND_MAX, SPH2_MIN_NEIGHBORS,
+              lap, _NONE, _NONE, cond, fb2, dx, dz, *rows, st.real_moments)
+    return RealOperators(st.csr(lap), st.csr(dx), st.csr(dz), st.csr(w), FallbackReport(fb1),
+                         FallbackReport(fb2))
 
 
 def corrected_gradient(st, phi, det_min=GRAD1_DET_MIN, min_neighbors=GRAD1_MIN_NEIGHBORS):
@@ -300,7 +339,8 @@ def sph2(st, grad1, cond_max=SPH2_COND_MAX, min_neighbors=SPH2_MIN_NEIGHBORS, fo
     cond = np.empty(n)
     fallback = np.empty(n, dtype=np.bool_)
     sph2_rows(*st._args(), *st._moment_args(), np.ascontiguousarray(grad1.L), force, float(cond_max),
-               int(min_neighbors), dxx, dzz, dxz, cond, fallback, _NONE, _NONE)
+               int(min_neighbors), dxx, dzz, dxz, cond, fallback, _NONE, _NONE, _NONE, _NONE, _NONE,
+               False)
     return Hessian(st.csr(dxx), st.csr(dzz), st.csr(dxz), fallback, cond)
 
 

@@ -31,6 +31,7 @@ from numba import njit
 
 from sph2mpi.core import operators as op
 from sph2mpi.core.neighbours import build_neighbors
+from sph2mpi.core.operator_rows import chain_weights
 
 SCHEMES = ("proposed", "conventional")
 #: where the Taylor moments of the corrected operators are taken (analysis or real positions)
@@ -110,33 +111,26 @@ def build(scheme, st, transform, x, z, splash=None):
     """
     if scheme not in SCHEMES:
         raise ValueError(f"unknown scheme {scheme!r}; known schemes: {', '.join(SCHEMES)}")
-    if scheme == "proposed":
-        g1, hess, interp = op.proposed_set(st, force_fallback=splash)
-        press = g1
-    else:
-        g1 = op.gradient1(st, force_fallback=splash)
-        hess = op.espanol_revenga(st)
-        press = op.sum_gradient(st)
-        interp = op.interpolation(st, include_self=False)
     alpha = transform.alpha(x)
     s = np.broadcast_to(transform.s(x, z), alpha.shape)
     c0 = np.broadcast_to(transform.c0(x, z), alpha.shape)
-    proposed = press is g1
-    if st.real_moments and proposed:
-        # proposed: SPH(2) rows already hold the map's curvature; E&R fallback rows do not
-        c0 = np.where(hess.fallback, c0, 0.0)
+    if scheme == "proposed":              # the chain rule inside the row builder
+        r = op.proposed_real(st, alpha, s, c0, force_fallback=splash)
+        return StepOperators(r.lap, r.dx, r.dz, r.dx, r.dz, r.interp, r.grad1, r.hessian, s,
+                             alpha)
+    g1 = op.gradient1(st, force_fallback=splash)
+    hess = op.espanol_revenga(st)
+    press = op.sum_gradient(st)
+    interp = op.interpolation(st, include_self=False)
     # in place: the analysis weights are not needed after this (the peak memory of the build)
     lap, dx, dz = hess.xx.data, g1.x.data, g1.z.data
     chain_rule(st.nl.indptr, hess.xx.data, hess.zz.data, hess.xz.data, g1.x.data, g1.z.data,
                _row_values(alpha), _row_values(s), _row_values(c0), lap, dx, dz)
     lap, dx, dz = st.csr(lap), st.csr(dx), st.csr(dz)
     g1, hess = op.FallbackReport(g1.fallback), op.FallbackReport(hess.fallback)
-    if proposed:
-        gx, gz = dx, dz
-    else:
-        row = st.nl.rows
-        gx = st.csr(press.x.data + s[row] * press.z.data)
-        gz = st.csr(alpha[row] * press.z.data)
+    row = st.nl.rows
+    gx = st.csr(press.x.data + s[row] * press.z.data)
+    gz = st.csr(alpha[row] * press.z.data)
     return StepOperators(lap, gx, gz, dx, dz, interp, g1, hess, s, alpha)
 
 
@@ -155,6 +149,5 @@ def chain_rule(indptr, hxx, hzz, hxz, g1x, g1z, alpha, s, c0, lap, dx, dz):
         a, si, ci = alpha[i], s[i], c0[i]
         t = a * a + si * si
         for p in range(indptr[i], indptr[i + 1]):
-            lap[p] = hxx[p] + t * hzz[p] + 2.0 * si * hxz[p] + ci * g1z[p]
-            dx[p] = g1x[p] + si * g1z[p]
-            dz[p] = a * g1z[p]
+            lap[p], dx[p], dz[p] = chain_weights(hxx[p], hzz[p], hxz[p], g1x[p], g1z[p], a, t,
+                                                 si, ci)
