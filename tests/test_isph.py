@@ -438,21 +438,25 @@ def test_xsph_linear_correction_leaves_linear_fields_and_smooths_noise():
 
 def test_ppe_rows_match_numpy():
     """pressure.ppe_rows (the compiled matrix rows of the PPE) equals the numpy expressions: lap
-    on interior rows, minus the Shepard weights on wall rows, 1 on the diagonal of the others,
-    and the rows with a surface particle in their stencil."""
+    on interior rows, minus the Shepard weights (scale times the fluid columns' interpolation
+    weights) on wall rows, 1 on the diagonal of the others, and the rows with a surface particle
+    in their stencil."""
     from sph2mpi.isph.pressure import ppe_rows
     pos, vol = jittered_lattice(20, 10, 0.01, jitter=0.2, seed=6)
     st = stencil(pos, vol, 0.01, n_owned=180)
     n, nnz = 180, st.nl.nnz
     rng = np.random.default_rng(9)
-    lap, weights = rng.normal(size=nnz), rng.normal(size=nnz)
+    lap, interp = rng.normal(size=nnz), rng.random(nnz)
+    fluid = rng.random(len(pos)) < 0.7
     interior, wall = rng.random(n) < 0.6, rng.random(n) < 0.3
     wall &= ~interior
+    scale = np.where(wall, rng.random(n), 0.0)
     surface_all = rng.random(len(pos)) < 0.05
     data, near = np.empty(nnz), np.empty(n, dtype=bool)
-    ppe_rows(st.nl.indptr, st.nl.indices, st.nl.diag, lap, weights, interior, wall, surface_all,
-             data, near)
+    ppe_rows(st.nl.indptr, st.nl.indices, st.nl.diag, lap, interp, fluid, scale, interior, wall,
+             surface_all, data, near)
     row = np.repeat(np.arange(n), np.diff(st.nl.indptr))
+    weights = np.where(fluid[st.nl.indices], interp, 0.0) * scale[row]
     ref = np.where(interior[row], lap, 0.0) - np.where(wall[row], weights, 0.0)
     ref[st.nl.diag[~interior]] = 1.0
     assert np.array_equal(data, ref)
@@ -461,23 +465,27 @@ def test_ppe_rows_match_numpy():
 
 
 def test_shepard_rows_match_numpy():
-    """boundaries.shepard (compiled) equals the numpy form: fluid columns' interpolation weights
-    over their row sum on wall rows, zero rows for fluid rows and for walls with no fluid near."""
-    from sph2mpi.isph.boundaries import shepard
+    """boundaries.Dummies (compiled) equals the numpy form of the Shepard weights: fluid columns'
+    interpolation weights over their row sum on wall rows, zero rows for fluid rows and for
+    walls with no fluid near; its copy of a field is that weight matrix's product, bit for bit
+    (the CSR product's order), for one and for two components."""
+    from sph2mpi.isph.boundaries import Dummies
     pos, vol = jittered_lattice(20, 10, 0.01, jitter=0.2, seed=7)
     st = stencil(pos, vol, 0.01, n_owned=180)
     interp = op.interpolation(st, include_self=False)
     rng = np.random.default_rng(4)
-    fluid = pos[:, 1] > 0.03
+    fluid = pos[:, 1] > 0.045                        # the bottom row has no fluid in reach
     fluid[rng.random(len(pos)) < 0.1] = False
     walls = ~fluid[:180]
-    walls[:5] = True                                                  # bottom rows: no fluid near
-    m = shepard(interp, fluid, walls)
+    d = Dummies(interp, fluid)
     data = np.where(fluid[interp.indices], interp.data, 0.0)
     rowsum = np.asarray((interp.multiply(fluid[None, :])).sum(axis=1)).ravel()
     scale = np.where(walls & (rowsum > 0), 1.0 / np.where(rowsum > 0, rowsum, 1.0), 0.0)
-    ref = data * np.repeat(scale, np.diff(interp.indptr))
-    np.testing.assert_allclose(m.data, ref, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(d.scale, scale, rtol=1e-15, atol=0)
+    m = st.csr(data * np.repeat(d.scale, np.diff(interp.indptr)))
     sums = np.asarray(m.sum(axis=1)).ravel()
     assert np.allclose(sums[walls & (rowsum > 0)], 1.0) and np.all(sums[~walls] == 0)
-    assert (walls & (rowsum == 0)).any()
+    assert (walls & (rowsum == 0)).any() and np.array_equal(d.fluid_rows(), sums > 0.5)
+    v = rng.normal(size=(len(pos), 2))
+    assert np.array_equal(d.copy(v), m @ np.where(fluid[:, None], v, 0.0))
+    assert np.array_equal(d.apply(v[:, 0]), m @ v[:, 0])

@@ -4,7 +4,6 @@
 """
 
 import numpy as np
-import scipy.sparse as sp
 from numba import njit
 
 #: the dummies' velocity in the PPE source: the Shepard copy of ``v*`` (METHOD.md §5 step 6), or
@@ -27,45 +26,75 @@ def wall_normal_mirror(T, x, z, pos_hat, v_wall, walls, x_min, x_max):
     return np.column_stack((du, dw))
 
 
-def shepard(interp, fluid_cols, wall_rows):
-    """Shepard weights ``w_wf = V_f w_wf / sum_f V_f w_wf`` of wall rows over fluid columns
-    (METHOD.md §5 step 3; volume-weighted), zero rows for fluid rows; same CSR pattern."""
-    data = np.empty(interp.nnz)
-    _shepard_rows(interp.indptr, interp.indices, interp.data,
-                  np.ascontiguousarray(fluid_cols, dtype=np.bool_),
-                  np.ascontiguousarray(wall_rows, dtype=np.bool_), data)
-    m = sp.csr_matrix((data, interp.indices, interp.indptr), shape=interp.shape, copy=False)
-    m.has_sorted_indices = True
-    return m
+def shepard_scale(interp, fluid_cols, wall_rows):
+    """The Shepard weights ``w_wf = V_f w_wf / sum_f V_f w_wf`` of wall rows over fluid columns
+    (METHOD.md §5 step 3; volume-weighted) as one factor per row: ``w_wf = scale_w * interp_wf``
+    on fluid columns, with ``scale = 1 / sum_f V_f w_wf`` on wall rows with fluid in reach and 0
+    elsewhere. The interpolation ``interp`` holds the pairs' weights, so no matrix of its size is
+    stored (:class:`Dummies` applies the weights over the wall rows only)."""
+    scale = np.empty(interp.shape[0])
+    _shepard_scale_rows(interp.indptr, interp.indices, interp.data,
+                        np.ascontiguousarray(fluid_cols, dtype=np.bool_),
+                        np.ascontiguousarray(wall_rows, dtype=np.bool_), scale)
+    return scale
 
 
 @njit(cache=True)
-def _shepard_rows(indptr, indices, interp, fluid_cols, wall_rows, out):
-    """Row by row: the fluid columns' weights, scaled by one over their sum on wall rows (zero
-    rows elsewhere, and where no fluid is in reach). tests/test_isph.py checks it against numpy."""
+def _shepard_scale_rows(indptr, indices, interp, fluid_cols, wall_rows, out):
+    """Row by row: one over the sum of the fluid columns' weights on wall rows, 0 on the other
+    rows and where no fluid is in reach. tests/test_isph.py checks it against numpy."""
     for i in range(indptr.shape[0] - 1):
+        if not wall_rows[i]:
+            out[i] = 0.0
+            continue
         total = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             total += interp[p] if fluid_cols[indices[p]] else 0.0
-        scale = 1.0 / total if wall_rows[i] and total > 0 else 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            out[p] = (interp[p] if fluid_cols[indices[p]] else 0.0) * scale
+        out[i] = 1.0 / total if total > 0 else 0.0
+
+
+@njit(cache=True)
+def _shepard_apply(indptr, indices, interp, fluid_cols, scale, rows, f, out):
+    """``out[i] = sum_f (scale_i interp_if) f_f`` over the fluid columns for the listed rows
+    (``f`` and ``out`` 2D: one column per component), summed in column order as a CSR product."""
+    for i in rows:
+        s = scale[i]
+        for k in range(f.shape[1]):
+            acc = 0.0
+            for p in range(indptr[i], indptr[i + 1]):
+                j = indices[p]
+                if fluid_cols[j]:
+                    acc += (interp[p] * s) * f[j, k]
+            out[i, k] = acc
 
 
 class Dummies:
     """The wall/dummy rows of one step and their Shepard weights over the fluid (METHOD.md §5
-    steps 3, 6, 8): ``interp`` is the step's interpolation matrix ``V_j w_ij``."""
+    steps 3, 6, 8): ``interp`` is the step's interpolation matrix ``V_j w_ij``; the weights are
+    its fluid columns scaled per row (:func:`shepard_scale`)."""
 
     def __init__(self, interp, fluid):
         n = interp.shape[0]
         self.n = n
-        self.fluid = fluid                           # (n_total,) fluid columns
-        self.rows = ~fluid[:n]                       # (n_owned,) dummy rows
-        self.weights = shepard(interp, fluid, self.rows)
+        self.interp = interp
+        self.fluid = np.ascontiguousarray(fluid, dtype=np.bool_)   # (n_total,) fluid columns
+        self.rows = ~self.fluid[:n]                                  # (n_owned,) dummy rows
+        self.scale = shepard_scale(interp, self.fluid, self.rows)
+        self._reached = np.flatnonzero(self.scale > 0)
+
+    def apply(self, f):
+        """``sum_f w_wf f_f`` at the dummy rows with fluid in reach, zero rows elsewhere; ``f``
+        (n_total,) or (n_total, k)."""
+        f = np.asarray(f, dtype=float)
+        f2 = np.ascontiguousarray(f.reshape(f.shape[0], -1))
+        out = np.zeros((self.n, f2.shape[1]))
+        m = self.interp
+        _shepard_apply(m.indptr, m.indices, m.data, self.fluid, self.scale, self._reached, f2, out)
+        return out.reshape((self.n,) + f.shape[1:])
 
     def copy(self, v):
         """The Shepard copy ``sum_f w_wf v_f`` at the dummy rows (zero rows elsewhere)."""
-        return self.weights @ np.where(self.fluid[:, None], v, 0.0)
+        return self.apply(v)
 
     def no_slip(self, v, copied=None):
         """``v`` with the dummies carrying ``-sum_f w_wf v_f`` (no-slip, METHOD.md §5 steps 3-4;
@@ -96,4 +125,4 @@ class Dummies:
 
     def fluid_rows(self):
         """Dummy rows with fluid within reach (their weights sum to one): the PPE's wall rows."""
-        return self.rows & (np.asarray(self.weights.sum(axis=1)).ravel() > 0.5)
+        return self.scale > 0

@@ -74,8 +74,9 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
     wall_rows = dummies.fluid_rows()
     data = np.empty(nl.nnz)
     near_surface = np.empty(n, dtype=np.bool_)
-    ppe_rows(nl.indptr, nl.indices, nl.diag, lap.data, dummies.weights.data, interior, wall_rows,
-             np.ascontiguousarray(surface_all, dtype=np.bool_), data, near_surface)
+    ppe_rows(nl.indptr, nl.indices, nl.diag, lap.data, dummies.interp.data, dummies.fluid,
+             dummies.scale, interior, wall_rows, np.ascontiguousarray(surface_all, dtype=np.bool_),
+             data, near_surface)
     rhs = np.zeros(n)
     gam = np.where(near_surface, 0.0, gamma)
     rhs[interior] = (rho / dt * div + gam * rho * (1.0 - surface.number_density / n0)
@@ -86,7 +87,7 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
         data[nl.diag[:n][rows]] -= k
         rhs[rows] -= k * p_prev[:n][rows]
     z = P.x[:, 1]
-    rhs[wall_rows] = (rho * g * (dummies.weights @ z - z[:n]))[wall_rows]
+    rhs[wall_rows] = (rho * g * (dummies.apply(z) - z[:n]))[wall_rows]
     if fs_pressure != "zero":
         top = surface.surface & ~surface.splash
         rhs[top] = surface_pressure(transform, rho, g, dx, P.x[:n, 0], P.vol[:n], fs_pressure,
@@ -124,17 +125,23 @@ def pressure_rate(p_new, p_old, dt, measured, resolved=0.0):
 
 
 @njit(cache=True)
-def ppe_rows(indptr, indices, diag, lap, weights, interior, wall_rows, surface_all, data, near):
+def ppe_rows(indptr, indices, diag, lap, interp, fluid_cols, scale, interior, wall_rows,
+             surface_all, data, near):
     """The matrix rows of :func:`assemble` in one pass: ``lap`` on interior fluid rows, ``-w_wf``
-    (the Shepard weights) on wall rows, 1 on the diagonal of every non-interior row (Dirichlet,
-    and the wall rows' own ``p_w``); ``near[i]``: a surface particle in row i's stencil (self
-    included). tests/test_isph.py checks it against the numpy expressions."""
+    (the Shepard weights ``scale_w interp_wf`` of the fluid columns,
+    :func:`~sph2mpi.isph.boundaries.shepard_scale`) on wall rows, 1 on the diagonal of every
+    non-interior row (Dirichlet, and the wall rows' own ``p_w``); ``near[i]``: a surface particle
+    in row i's stencil (self included). tests/test_isph.py checks it against the numpy
+    expressions."""
     for i in range(indptr.shape[0] - 1):
         inner, wall = interior[i], wall_rows[i]
+        s = scale[i]
         close = False
         for p in range(indptr[i], indptr[i + 1]):
-            data[p] = (lap[p] if inner else 0.0) - (weights[p] if wall else 0.0)
-            close = close or surface_all[indices[p]]
+            j = indices[p]
+            w = (interp[p] if fluid_cols[j] else 0.0) * s
+            data[p] = (lap[p] if inner else 0.0) - (w if wall else 0.0)
+            close = close or surface_all[j]
         if not inner:
             data[diag[i]] = 1.0
         near[i] = close
