@@ -136,3 +136,12 @@ def test_shift_against_a_numpy_reference():
     assert np.all(mag[~movable[:n] | splash[:n]] == 0)
     with pytest.raises(RuntimeError, match="concentration first"):
         Shifting(st, surface, dx, cfg).shift(normal, splash, movable, speed, 5e-3)
+
+
+def test_tensile_power_by_squaring():
+    """The tensile term's integer power (two squarings for n = 4, repeated squaring otherwise)
+    equals x ** n to round-off for the exponents a case may set."""
+    from sph2mpi.isph.shifting import _ipow
+    for x in (0.0, 0.37, 0.999, 1.0, 1.7):
+        for n in range(1, 9):
+            assert abs(_ipow(x, n) - x ** n) <= 4e-16 * max(1.0, x ** n)

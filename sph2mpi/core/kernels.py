@@ -57,7 +57,7 @@ def w_dwdr(kid, r, h):
     return s * w, s * dw / h
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def w_f(kid, r, h):
     """Kernel value ``W(r, h)`` and ``F = -W'(r) / r`` (so ``grad w_ij = F r_ij``) for kernel id
     ``kid`` (numba scalar), without dividing by ``r`` or ``h`` in the pair loop.
@@ -65,8 +65,8 @@ def w_f(kid, r, h):
     Wendland C2: ``F = 5 sigma / h^4 (1 - q/2)^3`` (:func:`w_dwdr`'s ``dW/dr`` is
     ``-5 sigma q (1 - q/2)^3 / h^3``, and ``q = r / h``): a third fewer operations per pair in
     the first pass of the operators than ``-dW/dr / r`` (docs/performance.md), equal to it to
-    round-off, and finite at ``r = 0``. Quintic spline: ``-dW/dr / r`` (at ``r = 0``, 0/0:
-    the callers skip coincident particles)."""
+    round-off, and finite at ``r = 0``. Quintic spline: ``-dW/dr / r`` (0 at ``r = 0``, where
+    it is 0/0: the callers skip coincident particles)."""
     ih = 1.0 / h
     q = r * ih
     if kid == WENDLAND_C2:
@@ -77,7 +77,7 @@ def w_f(kid, r, h):
         a3 = a * a * a
         return s * a3 * a * (2.0 * q + 1.0), 5.0 * s * ih * ih * a3
     w, dw = w_dwdr(kid, r, h)
-    return w, -dw / r
+    return w, (-dw / r if r > 0.0 else 0.0)
 
 
 @dataclass(frozen=True)

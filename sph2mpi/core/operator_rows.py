@@ -19,11 +19,8 @@ def pair(kid, h, pos, i, j):
     rx = pos[j, 0] - pos[i, 0]
     rz = pos[j, 1] - pos[i, 1]
     r = np.sqrt(rx * rx + rz * rz)
-    if r > _R_EPS * h:
-        w, f = w_f(kid, r, h)
-        return rx, rz, r, w, f
-    w, unused = w_dwdr(kid, r, h)
-    return rx, rz, r, w, 0.0
+    w, f = w_f(kid, r, h)
+    return rx, rz, r, w, (f if r > _R_EPS * h else 0.0)
 
 
 @njit(cache=True)
@@ -242,7 +239,7 @@ def grad1_apply_rows(kid, h, indptr, indices, diag, pos, vol, phi, det_min, min_
             out[i, 1] = (-b10 * sx + b00 * sz) / det
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def er_row(kid, h, indptr, indices, diag, pos, vol, i, out_xx, out_zz, out_xz, off=0):
     """Row i of :func:`er_rows`, entry ``p`` written at ``p - off`` (``off``: the row's start
     when the outputs are a row's scratch)."""
@@ -463,7 +460,7 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
                        0.0 if c0_fallback_only else c0[i], out_xx)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def chain_weights(hxx, hzz, hxz, g1x, g1z, a, t, si, ci):
     """One entry's real-space weights from the analysis ones (METHOD.md eqs. 18-21):
     ``lap = xx + t zz + 2 s xz + c0 g1z`` (``t = alpha^2 + s^2``), ``dx = g1x + s g1z``,
@@ -471,7 +468,7 @@ def chain_weights(hxx, hzz, hxz, g1x, g1z, a, t, si, ci):
     return hxx + t * hzz + 2.0 * si * hxz + ci * g1z, g1x + si * g1z, a * g1z
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _chain_row(a0, a1, XX, ZZ, XZ, gx, gz, a, si, ci, lap):
     """:func:`chain_weights` over one row: second derivatives from the row's scratch, the
     first-order weights in place."""

@@ -303,7 +303,8 @@ def proposed_real(st, alpha, s, c0, force_fallback=None):
     lap, dx, dz = (np.empty(nnz) for _ in range(3))
     cond = np.empty(n)
     fb2 = np.empty(n, dtype=np.bool_)
-    rows = [np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=float) for a in (alpha, s, c0)]
+    rows = [np.array(np.broadcast_to(a, (n,)), dtype=float) for a in (alpha, s, c0)]  # writable:
+    # the types of proposed_set's call, so one compiled builder serves both
     sph2_rows(*st._args(), *st._moment_args(), L, force, SPH2_COND_MAX, SPH2_MIN_NEIGHBORS,
               lap, _NONE, _NONE, cond, fb2, dx, dz, *rows, st.real_moments)
     return RealOperators(st.csr(lap), st.csr(dx), st.csr(dz), st.csr(w), FallbackReport(fb1),
