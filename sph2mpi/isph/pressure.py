@@ -57,14 +57,17 @@ def shortened_divergence(div_star, div_n, dt, dt_nominal):
 
 
 def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, physics, fs_pressure,
-             gamma, dx, dt, dt_nominal=None, dynamic=None, sound_speed=0.0, p_prev=None):
+             gamma, dx, dt, dt_nominal=None, dynamic=None, sound_speed=0.0, p_prev=None,
+             overwrite_lap=False):
     """The PPE rows of the owned particles (``surface``: :class:`~sph2mpi.isph.free_surface.Surface`
     of the owned rows; ``surface_all``: its surface flags refreshed on the ghosts; ``div``: the
     source divergence, :func:`shortened_divergence` when ``dt`` is shorter than the step the flow
     sets, ``dt_nominal``, None: ``dt``; ``dynamic``: ``(|grad p|, s)`` of the owned rows for
     ``fs_pressure = "dynamic"``, :func:`~sph2mpi.isph.free_surface.surface_pressure`);
     ``sound_speed`` > 0: the compressible term with ``p_prev``, the owned rows' pressure of the
-    previous step (module docstring)."""
+    previous step (module docstring). ``overwrite_lap``: the rows are written into ``lap``'s own
+    array, which the caller no longer needs (one array of the pattern's size fewer while the PPE
+    is solved: the step's peak memory)."""
     dt_n = dt if dt_nominal is None else dt_nominal
     nl = st.nl
     n = nl.n_owned
@@ -72,7 +75,7 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
     rho, g = physics.rho, physics.gravity
     interior = fo & ~surface.surface
     wall_rows = dummies.fluid_rows()
-    data = np.empty(nl.nnz)
+    data = lap.data if overwrite_lap else np.empty(nl.nnz)     # (each entry read, then written)
     near_surface = np.empty(n, dtype=np.bool_)
     ppe_rows(nl.indptr, nl.indices, nl.diag, lap.data, dummies.interp.data, dummies.fluid,
              dummies.scale, interior, wall_rows, np.ascontiguousarray(surface_all, dtype=np.bool_),

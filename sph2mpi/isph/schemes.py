@@ -66,7 +66,8 @@ def stencil(P, transform, kernel, h, moments="analysis", search=None):
 class StepOperators:
     """Real-space operators of one step (rows = owned particles, columns = owned + ghosts).
 
-    ``lap``: Laplacian matrix K; ``gx, gz``: pressure-gradient matrices (scheme-dependent);
+    ``lap``: Laplacian matrix K (:meth:`~sph2mpi.isph.step.ISPH.step` writes the PPE rows into
+    it once the predictor has used it); ``gx, gz``: pressure-gradient matrices (scheme-dependent);
     ``dx, dz``: first-order real derivative matrices used for the divergence; ``interp``: the
     0th-order interpolation ``V_j w_ij`` (Shepard weights, XSPH); ``grad1``/``hessian``: which
     rows of the analysis operators fell back (their weights are dropped once the real-space

@@ -139,7 +139,8 @@ class ISPH:
             system = pressure.assemble(st, ops.lap, walls, fs, flags[:, 0], div, self.n0, P, T,
                                        c.physics, fs_p, c.stabilisation.gamma, self.dx, dt, dt_n,
                                        dynamic,  # the first step: incompressible (p^0 = 0)
-                                       0.0 if step_no == 0 else c.stabilisation.sound_speed, P.p)
+                                       0.0 if step_no == 0 else c.stabilisation.sound_speed, P.p,
+                                       overwrite_lap=True)     # ops.lap is the PPE's from here
             p_old = P.p[:n].copy()
             guess = pressure.initial_guess(p_old, P.p_rate[:n], dt, self.solver.initial_guess)
             P.p[:n] = self.solver.solve_local(system, guess, halo, *made)
