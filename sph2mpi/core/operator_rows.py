@@ -394,15 +394,9 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
             q11 += vk * q1 * rz
             q20 += vk * q2 * rx
             q21 += vk * q2 * rz
-        M[0, 0] = m00
-        M[0, 1] = m01
-        M[0, 2] = m02
-        M[1, 0] = m10
-        M[1, 1] = m11
-        M[1, 2] = m12
-        M[2, 0] = m20
-        M[2, 1] = m21
-        M[2, 2] = m22
+        M[0, 0], M[0, 1], M[0, 2] = m00, m01, m02
+        M[1, 0], M[1, 1], M[1, 2] = m10, m11, m12
+        M[2, 0], M[2, 1], M[2, 2] = m20, m21, m22
         c = inv3_cond(M, Mi)
         cond[i] = c
         nnb = indptr[i + 1] - a0 - 1
@@ -414,15 +408,9 @@ def sph2_rows(kid, h, indptr, indices, diag, pos, vol, mpos, mmap, L, force, con
                            out_xx)
             continue
         fb[i] = False
-        n00 = Mi[0, 0]
-        n01 = Mi[0, 1]
-        n02 = Mi[0, 2]
-        n10 = Mi[1, 0]
-        n11 = Mi[1, 1]
-        n12 = Mi[1, 2]
-        n20 = Mi[2, 0]
-        n21 = Mi[2, 1]
-        n22 = Mi[2, 2]
+        n00, n01, n02 = Mi[0, 0], Mi[0, 1], Mi[0, 2]
+        n10, n11, n12 = Mi[1, 0], Mi[1, 1], Mi[1, 2]
+        n20, n21, n22 = Mi[2, 0], Mi[2, 1], Mi[2, 2]
         # c_ij = 2 M^-1 V_j (kappa q - Q Lgrad w)   (linear form of eq. 11); b = [xx, zz, 2xz]
         sxx = 0.0
         szz = 0.0

@@ -257,11 +257,7 @@ def proposed_set(st, force_fallback=None):
     numbers, bit for bit (tests/test_operators.py). Returns ``(Gradient, Hessian, interpolation
     matrix)``."""
     n, nnz = st.nl.n_owned, st.nl.nnz
-    force = _force_mask(force_fallback, n)
-    L = np.empty((n, 2, 2))
-    fb1 = np.empty(n, dtype=np.bool_)
-    B, unused, unused, w = st.first_pass
-    correction_rows(st.nl.indptr, B, force, GRAD1_DET_MIN, GRAD1_MIN_NEIGHBORS, L, fb1)
+    force, L, fb1, w = _first_pass_correction(st, force_fallback)
     dx, dz, dxx, dzz, dxz = (np.empty(nnz) for _ in range(5))
     cond = np.empty(n)
     fb2 = np.empty(n, dtype=np.bool_)
@@ -295,11 +291,7 @@ def proposed_real(st, alpha, s, c0, force_fallback=None):
     :func:`sph2mpi.isph.schemes.chain_rule`, bit for bit (tests/test_transformed_operators.py),
     with two fewer arrays of weights and one pass fewer."""
     n, nnz = st.nl.n_owned, st.nl.nnz
-    force = _force_mask(force_fallback, n)
-    L = np.empty((n, 2, 2))
-    fb1 = np.empty(n, dtype=np.bool_)
-    B, unused, unused, w = st.first_pass
-    correction_rows(st.nl.indptr, B, force, GRAD1_DET_MIN, GRAD1_MIN_NEIGHBORS, L, fb1)
+    force, L, fb1, w = _first_pass_correction(st, force_fallback)
     lap, dx, dz = (np.empty(nnz) for _ in range(3))
     cond = np.empty(n)
     fb2 = np.empty(n, dtype=np.bool_)
@@ -393,6 +385,17 @@ def surface_scan(st, candidates, fluid, real_pos, s, alpha, cone=np.pi / 4):
                np.ascontiguousarray(np.broadcast_to(alpha, (n,)), dtype=float),
                cand, float(np.cos(cone)), float(np.sqrt(2.0) * st.h), out)
     return out
+
+
+def _first_pass_correction(st, force_fallback):
+    """``(force, L, fallback, interpolation weights)`` of eq. 10 from the stencil's first pass."""
+    n = st.nl.n_owned
+    force = _force_mask(force_fallback, n)
+    L = np.empty((n, 2, 2))
+    fb = np.empty(n, dtype=np.bool_)
+    B, unused, unused, w = st.first_pass
+    correction_rows(st.nl.indptr, B, force, GRAD1_DET_MIN, GRAD1_MIN_NEIGHBORS, L, fb)
+    return force, L, fb, w
 
 
 def _force_mask(force_fallback, n):
