@@ -23,7 +23,7 @@ whose second derivatives fell back to Espanol-Revenga (analysis space) keep ``c0
 alpha and beta = 0 (ellipsoidal particles) the two choices are the same operator.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -74,7 +74,7 @@ class StepOperators:
     ones are made: 1 kB per particle); ``s``, ``alpha``: per-row transform factors.
     """
 
-    lap: sp.csr_matrix
+    lap: sp.csr_matrix          # None after the pressure phase (:meth:`without_laplacian`)
     gx: sp.csr_matrix
     gz: sp.csr_matrix
     dx: sp.csr_matrix
@@ -84,6 +84,12 @@ class StepOperators:
     hessian: op.FallbackReport
     s: np.ndarray
     alpha: np.ndarray
+
+    def without_laplacian(self):
+        """These operators less ``lap``, for the phases after the pressure solve: its array holds
+        the PPE's rows by then, and dropping it takes one array of the pattern's size off the
+        step's peak memory (docs/performance.md, "A million particles")."""
+        return replace(self, lap=None)
 
     def divergence(self, v):
         """Real velocity divergence ``du/dx + dw/dz`` (first order, METHOD.md §5 step 7)."""

@@ -150,6 +150,8 @@ class ISPH:
                                                       step_no > 0 and self.solver.iterations > 0,
                                                       resolved)
             halo.refresh(P.p)
+            ops = ops.without_laplacian()       # (it holds the PPE, solved: memory)
+            del system
         with phase("correction"):
             vnew = correction.correct(vstar, ops.pressure_gradient(P.p), fluid, c.physics.rho, dt)
         v_adv = self._stabilise(P, fluid, st, ops, walls, vnew, dt, halo)
@@ -158,7 +160,7 @@ class ISPH:
                                                     dtype=np.int64))]
         # the step's stencil and operators go before OPS builds its own: the step's peak memory
         # (2.07 -> 1.89 kB per particle of numpy arrays on the step bench, docs/performance.md)
-        del st, ops, walls, system, vstar, vnew, div
+        del st, ops, walls, vstar, vnew, div
         with phase("advection"):
             alpha_before = T.alpha(P.x[:n, 0].copy())
             advection.move(P, v_adv, fo, dt)

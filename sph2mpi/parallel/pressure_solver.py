@@ -283,8 +283,8 @@ class PressureSolver:
         N = int(n_global)
         with phase("assembly"):
             # MatCreateSeqAIJWithArrays / MatCreateMPIAIJWithSplitArrays wrap the arrays (no
-            # copy: they are kept until the next solve, as the KSP holds the matrix until then);
-            # ten times faster than createAIJ(csr=...), which inserts row by row
+            # copy: they are kept while the KSP holds the matrix, :meth:`_release`); ten times
+            # faster than createAIJ(csr=...), which inserts row by row
             self._csr = csr
             A = PETSc.Mat().createAIJWithArrays(size=((n, N), (n, N)), csr=csr, comm=self.comm)
             A.assemble()
@@ -323,9 +323,26 @@ class PressureSolver:
                     f"smaller time step")
             return x.getArray().copy()
         finally:
+            self._release(n, N)
             A.destroy()
             b.destroy()
             x.destroy()
+
+    def _release(self, n, N):
+        """Give the KSP an empty matrix of the same sizes in place of the solved one, so that
+        the arrays the solved one wrapped (the step's PPE rows, in the Laplacian's array) go with
+        the step instead of living through the next step's build: 0.3 kB per particle off the
+        step's peak (docs/performance.md, "A million particles"). A kept preconditioner holds
+        its own copy of the matrix it was built from (hypre's), and the next solve sets its own
+        matrix before anything reads one."""
+        PETSc = petsc()
+        it = _int()
+        empty = (np.zeros(n + 1, dtype=it), np.zeros(0, dtype=it), np.zeros(0))
+        self._csr = empty if n == N else (empty, tuple(a.copy() for a in empty))
+        E = PETSc.Mat().createAIJWithArrays(size=((n, N), (n, N)), csr=self._csr, comm=self.comm)
+        E.assemble()
+        self.ksp.setOperators(E)
+        E.destroy()
 
     def _solve_with(self, reuse, b, x, guess):
         """One KSP solve from ``guess``, keeping the preconditioner (``reuse``) or building a new
