@@ -439,8 +439,8 @@ def test_xsph_linear_correction_leaves_linear_fields_and_smooths_noise():
 def test_ppe_rows_match_numpy():
     """pressure.ppe_rows (the compiled matrix rows of the PPE) equals the numpy expressions: lap
     on interior rows, minus the Shepard weights (scale times the fluid columns' interpolation
-    weights) on wall rows, 1 on the diagonal of the others, and the rows with a surface particle
-    in their stencil."""
+    weights) on wall rows, 1 on the diagonal of the others, the non-interior rows times their
+    row scale, and the rows with a surface particle in their stencil."""
     from sph2mpi.isph.pressure import ppe_rows
     pos, vol = jittered_lattice(20, 10, 0.01, jitter=0.2, seed=6)
     st = stencil(pos, vol, 0.01, n_owned=180)
@@ -452,14 +452,16 @@ def test_ppe_rows_match_numpy():
     wall &= ~interior
     scale = np.where(wall, rng.random(n), 0.0)
     surface_all = rng.random(len(pos)) < 0.05
+    row_scale = -1e4 * (1.0 + rng.random(n))
     data, near = np.empty(nnz), np.empty(n, dtype=bool)
     ppe_rows(st.nl.indptr, st.nl.indices, st.nl.diag, lap, interp, fluid, scale, interior, wall,
-             surface_all, data, near)
+             surface_all, row_scale, data, near)
     row = np.repeat(np.arange(n), np.diff(st.nl.indptr))
     weights = np.where(fluid[st.nl.indices], interp, 0.0) * scale[row]
     ref = np.where(interior[row], lap, 0.0) - np.where(wall[row], weights, 0.0)
     ref[st.nl.diag[~interior]] = 1.0
-    assert np.array_equal(data, ref)
+    ref *= np.where(interior, 1.0, row_scale)[row]
+    np.testing.assert_allclose(data, ref, rtol=1e-15, atol=0)
     ref_near = (st.csr(np.ones(nnz)) @ surface_all.astype(float)) > 0
     assert np.array_equal(near, ref_near) and 0 < near.sum() < n
 

@@ -203,6 +203,46 @@ def test_a_failed_solve_with_a_kept_preconditioner_is_solved_again_with_a_new_on
     ksp.destroy()
 
 
+def _kept_preconditioner_error(scaled, n=48):
+    """``||p - p*|| / ||p*||`` of the second of two solves with one hierarchy (rtol 1e-6): between
+    them a band of Dirichlet rows along the edges turns interior, as surface particles do in a
+    breaking flow; the interior right-hand side is noise of size 1/dx^2 (a noisy divergence).
+    ``scaled``: the Dirichlet rows times :func:`pressure.dirichlet_scale`, as the step's."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as sla
+    dx = 1.0 / n
+    pos, vol = jittered_lattice(n, n, dx, jitter=0.25, seed=3)
+    st = stencil(pos, vol, dx)
+    lap = op.sph2(st, op.gradient1(st)).laplacian().tocsr()
+    row = np.repeat(np.arange(len(pos)), np.diff(lap.indptr))
+    rng = np.random.default_rng(4)
+    r = st.kernel.support_radius(st.h)
+    c = pressure.dirichlet_scale(1.0, dx, len(pos)) if scaled else np.ones(len(pos))
+    ksp = solver(ksp_rtol="1e-6", pc_rebuild_every="100")
+    p = np.zeros(len(pos))
+    for mask in (interior(pos, 0.0, 1.0, r), interior(pos, 0.0, 1.0, 0.4 * r)):
+        data = np.where(mask[row], lap.data, 0.0)
+        data[st.nl.diag[~mask]] = 1.0
+        data *= np.where(mask, 1.0, c)[row]
+        rhs = np.where(mask, rng.normal(size=len(pos)) / dx ** 2, c * rng.normal(size=len(pos)))
+        p = ksp.solve(lap.indptr, lap.indices, data, rhs, p)
+    assert ksp.rebuilds == 1
+    ksp.destroy()
+    exact_p = sla.spsolve(sp.csr_matrix((data, lap.indices, lap.indptr), shape=(len(pos),) * 2)
+                          .tocsc(), rhs)
+    return np.linalg.norm(p - exact_p) / np.linalg.norm(exact_p)
+
+
+def test_a_kept_preconditioner_meets_the_tolerance_when_rows_change_kind():
+    """With the PPE's Dirichlet rows scaled to the size of an interior row's diagonal
+    (pressure.dirichlet_scale), a solve with a preconditioner kept from before rows turned
+    from Dirichlet to interior is within the tolerance of the exact solution (1.7e-6 for rtol
+    1e-6). With rows of size 1 (before), the kept hierarchy was ten thousand times wrong on
+    those rows, ||B b|| grew, the solve stopped early and the error was 2.6e-4."""
+    assert _kept_preconditioner_error(scaled=True) < 3e-6
+    assert _kept_preconditioner_error(scaled=False) > 1e-4
+
+
 def test_initial_guesses_and_the_rate_they_extrapolate_with():
     p, rate = np.array([1.0, 2.0, -4.0]), np.array([10.0, 0.0, -2.0])
     np.testing.assert_array_equal(pressure.initial_guess(p, rate, 0.1, "previous"), p)

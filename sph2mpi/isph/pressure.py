@@ -27,6 +27,19 @@ Row kinds (owned rows; columns are owned + ghost particles, local numbering):
 * wall dummies with fluid in reach: ``p_w - sum_f w_wf p_f = rho g (sum_f w_wf z_f - z_w)``
   (Neumann with the hydrostatic correction, §6.1); other dummies: ``p_w = 0``.
 
+The free-surface rows (Dirichlet rows of fluid particles) are multiplied, with their right-hand
+sides, by ``-(1 + alpha_i^2) / dx^2`` (:func:`dirichlet_scale`), about the size of an interior
+row's diagonal (``-1.15 (1 + alpha^2) / dx^2`` measured; the Laplacian's
+``d2/dx2 + alpha^2 d2/dz_hat2`` on the lattice): the solution is the same, and a particle that
+leaves or joins the surface between two steps keeps the size of its row. With surface rows of
+size 1 beside interior rows of size 1e6, a preconditioner kept from an earlier step
+(``solver.pc_rebuild_every``) was a million times wrong on such a row; ``||B b||``, the
+reference of the relative tolerance, grew a thousand times, and the solves stopped with pressure
+errors of 4-10 Pa, ``||p - p*|| / ||p*||`` = 4-7e-4 for the 1e-6 asked (the dam break after its
+impact, docs/performance.md, "The pressure solve after the impact"). The dummies' rows keep their
+size 1 (a dummy changes between its two kinds only, both of size 1): scaled as well, they moved
+the still tanks' residual speeds (tests/test_isph.py) from 3.5e-10 to 1.8e-9 m/s (our choice).
+
 The global numbering of rows and columns belongs to the solver
 (:meth:`sph2mpi.parallel.pressure_solver.PressureSolver.solve_local`).
 """
@@ -77,9 +90,10 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
     wall_rows = dummies.fluid_rows()
     data = lap.data if overwrite_lap else np.empty(nl.nnz)     # (each entry read, then written)
     near_surface = np.empty(n, dtype=np.bool_)
+    row_scale = np.where(fo, dirichlet_scale(transform.alpha(P.x[:n, 0]), dx, n), 1.0)  # fluid
     ppe_rows(nl.indptr, nl.indices, nl.diag, lap.data, dummies.interp.data, dummies.fluid,
              dummies.scale, interior, wall_rows, np.ascontiguousarray(surface_all, dtype=np.bool_),
-             data, near_surface)
+             row_scale, data, near_surface)
     rhs = np.zeros(n)
     gam = np.where(near_surface, 0.0, gamma)
     rhs[interior] = (rho / dt * div + gam * rho * (1.0 - surface.number_density / n0)
@@ -95,7 +109,15 @@ def assemble(st, lap, dummies, surface, surface_all, div, n0, P, transform, phys
         top = surface.surface & ~surface.splash
         rhs[top] = surface_pressure(transform, rho, g, dx, P.x[:n, 0], P.vol[:n], fs_pressure,
                                     dynamic)[top]
+    rhs[~interior] *= row_scale[~interior]
     return PPESystem(nl.indptr, nl.indices, data, rhs)
+
+
+def dirichlet_scale(alpha, dx, n):
+    """``-(1 + alpha^2) / dx^2`` per owned row: the factor of the free-surface rows (module
+    docstring)."""
+    a = np.asarray(alpha, dtype=float)
+    return np.ascontiguousarray(np.broadcast_to(-(1.0 + a * a) / dx ** 2, (n,)))
 
 
 def initial_guess(p, rate, dt, kind):
@@ -129,16 +151,16 @@ def pressure_rate(p_new, p_old, dt, measured, resolved=0.0):
 
 @njit(cache=True)
 def ppe_rows(indptr, indices, diag, lap, interp, fluid_cols, scale, interior, wall_rows,
-             surface_all, data, near):
+             surface_all, row_scale, data, near):
     """The matrix rows of :func:`assemble` in one pass: ``lap`` on interior fluid rows, ``-w_wf``
     (the Shepard weights ``scale_w interp_wf`` of the fluid columns,
     :func:`~sph2mpi.isph.boundaries.shepard_scale`) on wall rows, 1 on the diagonal of every
-    non-interior row (Dirichlet, and the wall rows' own ``p_w``); ``near[i]``: a surface particle
-    in row i's stencil (self included). tests/test_isph.py checks it against the numpy
-    expressions."""
+    non-interior row (Dirichlet, and the wall rows' own ``p_w``), the non-interior rows times
+    ``row_scale`` (the surface's, :func:`dirichlet_scale`; 1 for dummies); ``near[i]``: a surface particle in row i's stencil (self included).
+    tests/test_isph.py checks it against the numpy expressions."""
     for i in range(indptr.shape[0] - 1):
         inner, wall = interior[i], wall_rows[i]
-        s = scale[i]
+        s = scale[i] * row_scale[i]
         close = False
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
@@ -146,5 +168,5 @@ def ppe_rows(indptr, indices, diag, lap, interp, fluid_cols, scale, interior, wa
             data[p] = (lap[p] if inner else 0.0) - (w if wall else 0.0)
             close = close or surface_all[j]
         if not inner:
-            data[diag[i]] = 1.0
+            data[diag[i]] = row_scale[i]
         near[i] = close
