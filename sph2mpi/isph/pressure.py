@@ -29,7 +29,7 @@ Row kinds (owned rows; columns are owned + ghost particles, local numbering):
 
 The free-surface rows (Dirichlet rows of fluid particles) are multiplied, with their right-hand
 sides, by ``-(1 + alpha_i^2) / dx^2`` (:func:`dirichlet_scale`), about the size of an interior
-row's diagonal (``-1.15 (1 + alpha^2) / dx^2`` measured; the Laplacian's
+row's diagonal (``-1.14 (1 + alpha^2) / dx^2`` measured; the Laplacian's
 ``d2/dx2 + alpha^2 d2/dz_hat2`` on the lattice): the solution is the same, and a particle that
 leaves or joins the surface between two steps keeps the size of its row. With surface rows of
 size 1 beside interior rows of size 1e6, a preconditioner kept from an earlier step
@@ -156,8 +156,9 @@ def ppe_rows(indptr, indices, diag, lap, interp, fluid_cols, scale, interior, wa
     (the Shepard weights ``scale_w interp_wf`` of the fluid columns,
     :func:`~sph2mpi.isph.boundaries.shepard_scale`) on wall rows, 1 on the diagonal of every
     non-interior row (Dirichlet, and the wall rows' own ``p_w``), the non-interior rows times
-    ``row_scale`` (the surface's, :func:`dirichlet_scale`; 1 for dummies); ``near[i]``: a surface particle in row i's stencil (self included).
-    tests/test_isph.py checks it against the numpy expressions."""
+    ``row_scale`` (the surface's, :func:`dirichlet_scale`; 1 for dummies); ``near[i]``: a
+    surface particle in row i's stencil (self included). tests/test_isph.py checks it against
+    the numpy expressions."""
     for i in range(indptr.shape[0] - 1):
         inner, wall = interior[i], wall_rows[i]
         s = scale[i] * row_scale[i]
