@@ -88,7 +88,8 @@ class StepOperators:
     def without_laplacian(self):
         """These operators less ``lap``, for the phases after the pressure solve: its array holds
         the PPE's rows by then, and dropping it takes one array of the pattern's size off the
-        step's peak memory (docs/performance.md, "A million particles")."""
+        later phases (the step's numpy peak at 945,218 particles: 1.48 -> 1.39 kB per particle,
+        docs/performance.md, "A million particles")."""
         return replace(self, lap=None)
 
     def divergence(self, v):

@@ -331,8 +331,9 @@ class PressureSolver:
     def _release(self, n, N):
         """Give the KSP an empty matrix of the same sizes in place of the solved one, so that
         the arrays the solved one wrapped (the step's PPE rows, in the Laplacian's array) go with
-        the step instead of living through the next step's build: 0.3 kB per particle off the
-        step's peak (docs/performance.md, "A million particles"). A kept preconditioner holds
+        the step instead of living through the next step's build: the numpy arrays' peak in a
+        step fell from 1.51 to 1.28 kB per particle at 122,418 particles (docs/performance.md,
+        "A million particles"). A kept preconditioner holds
         its own copy of the matrix it was built from (hypre's), and the next solve sets its own
         matrix before anything reads one."""
         PETSc = petsc()
