@@ -21,6 +21,12 @@ def tune_malloc():
     costs 1.69 us/particle at 1e5 and 1.86 at 4e5 without this, 1.69 and 1.66 with it (time ratio
     4.45 -> 3.95 for 4x the particles). Sets ``M_MMAP_MAX = 0`` and a 2 GiB trim threshold;
     returns ``False`` (and changes nothing) where glibc's ``mallopt`` is not available.
+
+    Debian's libsuperlu_dist, which PETSc loads, sets ``M_MMAP_MAX = 0`` and
+    ``M_TRIM_THRESHOLD = -1`` itself when it is loaded. Mapping the arrays of 64 MiB and more
+    again (so that they go back to the system when freed) left the peak of the 945,218-particle
+    step bench at 2.60-2.62 kB per particle (2.58-2.70 on the heap) and made the step slower
+    (5.43 and 8.16 against 4.79 and 4.63 us per particle-step; docs/performance.md).
     """
     name = ctypes.util.find_library("c")
     if not name:
