@@ -264,7 +264,7 @@ def test_the_pressure_rate_moves_with_its_particles():
     np.testing.assert_array_equal(P.subset(rows).p_rate, P.p_rate[rows])
     np.testing.assert_array_equal(Particles.concatenate([P, P.subset(rows)]).p_rate,
                                   np.concatenate((P.p_rate, P.p_rate[rows])))
-    Q = slabs._unpack(slabs._pack(P))
+    Q = slabs._unpack(slabs._pack(P, np.arange(P.n)))
     for name in ("x", "v", "p", "kind", "gid", "vol", "p_rate"):
         np.testing.assert_array_equal(getattr(Q, name), getattr(P, name))
     assert np.array_equal(Particles(P.x, P.v, P.p, P.kind, P.gid, P.vol).p_rate, np.zeros(n))

@@ -202,21 +202,23 @@ class SlabDecomposition:
             far = bool(np.any((x < lo - self.margin) | (x >= hi + self.margin)))
             if not self.comm.allreduce(far, op=MPI.LOR):
                 return P
+        from sph2mpi.core.particles import Particles
         dest = self.owner(x)
-        order = np.argsort(dest, kind="stable")
-        send = _pack(P)[order]
-        scount = np.bincount(dest, minlength=self.size).astype(np.int64)
+        leave = np.flatnonzero(dest != self.rank)      # only these travel (a few per step)
+        leave = leave[np.argsort(dest[leave], kind="stable")]
+        send = _pack(P, leave)
+        scount = np.bincount(dest[leave], minlength=self.size).astype(np.int64)
         rcount = np.empty(self.size, dtype=np.int64)
         self.comm.Alltoall(scount, rcount)
         recv = np.empty((int(rcount.sum()), _NCOL))
         sc, rc = scount * _NCOL, rcount * _NCOL
         self.comm.Alltoallv([send, (sc, _displ(sc)), MPI.DOUBLE],
                             [recv, (rc, _displ(rc)), MPI.DOUBLE])
-        Q = _unpack(recv)
-        start = int(rcount[:self.rank].sum())                 # the block this rank kept
-        kept = np.arange(start, start + int(rcount[self.rank]))
-        came = np.setdiff1d(np.arange(len(Q.gid)), kept)
-        return Q.subset(np.concatenate((kept, came[np.argsort(Q.gid[came], kind="stable")])))
+        came = _unpack(recv)
+        stay = P.subset(np.flatnonzero(dest == self.rank))
+        if not len(came.gid):
+            return stay
+        return Particles.concatenate([stay, came.subset(np.argsort(came.gid, kind="stable"))])
 
     def halo(self, P):
         """Owned particles + ghosts within the ghost width of each edge (collective).
@@ -236,7 +238,6 @@ class SlabDecomposition:
         to_left = np.flatnonzero(x < lo + self.ghost_width) if self.rank > 0 else np.zeros(0, int)
         to_right = np.flatnonzero(x >= hi - self.ghost_width) if self.rank < self.size - 1 \
             else np.zeros(0, int)
-        packed = _pack(P.subset(np.arange(n)))
         parts, recv_counts = [], []
         for idx, nb_send, nb_recv in ((to_left, self.left, self.right),
                                       (to_right, self.right, self.left)):
@@ -244,14 +245,15 @@ class SlabDecomposition:
             rcnt = np.zeros(1, dtype=np.int64)
             self.comm.Sendrecv(cnt, dest=nb_send, recvbuf=rcnt, source=nb_recv)
             buf = np.empty((int(rcnt[0]), _NCOL))
-            self.comm.Sendrecv(np.ascontiguousarray(packed[idx]), dest=nb_send, recvbuf=buf,
-                               source=nb_recv)
+            self.comm.Sendrecv(_pack(P, idx), dest=nb_send, recvbuf=buf, source=nb_recv)
             parts.append(buf)
             recv_counts.append(int(rcnt[0]))
         # received order: first from the right neighbour (its to_left), then from the left
-        ghosts = _unpack(np.vstack(parts)) if sum(recv_counts) else None
-        G = P.subset(np.arange(n)) if ghosts is None else Particles.concatenate(
-            [P.subset(np.arange(n)), ghosts])
+        owned = P if P.n == n else P.subset(np.arange(n))
+        G = owned if not sum(recv_counts) else Particles.concatenate(
+            [owned, _unpack(np.vstack(parts))])
+        if G is P:
+            G = P.subset(np.arange(n))              # (the caller's P is not the ghosted set)
         G.n_owned = n
         offset = self.exscan(n)
         n_global = self.sum(n)
@@ -341,15 +343,16 @@ def _displ(counts):
     return np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.int64)
 
 
-def _pack(P):
-    out = np.empty((P.n, _NCOL))
-    out[:, 0:2] = P.x
-    out[:, 2:4] = P.v
-    out[:, 4] = P.p
-    out[:, 5] = P.vol
-    out[:, 6] = P.kind
-    out[:, 7] = P.gid
-    out[:, 8] = P.p_rate
+def _pack(P, rows):
+    """The given rows of ``P`` as one ``(len(rows), _NCOL)`` array of doubles, for a message."""
+    out = np.empty((len(rows), _NCOL))
+    out[:, 0:2] = P.x[rows]
+    out[:, 2:4] = P.v[rows]
+    out[:, 4] = P.p[rows]
+    out[:, 5] = P.vol[rows]
+    out[:, 6] = P.kind[rows]
+    out[:, 7] = P.gid[rows]
+    out[:, 8] = P.p_rate[rows]
     return out
 
 
