@@ -57,20 +57,16 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=9)
     ap.add_argument("--dx", type=float, default=0.0012)
     ap.add_argument("--late", type=float, default=0.5)
-    ap.add_argument("--late-dir", default=os.path.join(os.path.dirname(HERE), "runs", "step_late"))
+    ap.add_argument("--late-dir", default=None, help="where the late states are kept "
+                    "(default: bench/step.py's)")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "ppe_error.csv"))
     args = ap.parse_args(argv)
     import petsc4py
     petsc4py.init([sys.argv[0]])
     import step as bench_step
-    from sph2mpi.simulation import load_case
-    state = bench_step.late_state(args.dx, 0.12, args.late, args.late_dir)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        case = bench_step.dam_break(args.dx, 0.12, tmp)
-        case["domain"]["wall_source"] = "impermeable"
-        sim = load_case(case)
-        sim.restart(state)
+        sim = bench_step.scene(args.dx, 0.12, tmp, args.late, args.late_dir or bench_step.LATE_DIR)
         stepper = sim._ensure_stepper()
         stepper.solver = recording = Recording(stepper.solver)
         for _ in range(args.steps):

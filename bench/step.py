@@ -36,6 +36,8 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
+#: where the late states are kept (made once, :func:`late_state`)
+LATE_DIR = os.path.join(os.path.dirname(HERE), "runs", "step_late")
 
 
 def dam_break(dx, H, tmp):
@@ -68,22 +70,31 @@ def late_state(dx, H, T, directory):
     return run_dir
 
 
+def scene(dx, H, tmp, late=None, late_dir=None):
+    """The bench's simulation writing into ``tmp``: the scene at t = 0, or with ``late`` restarted
+    from its state at that time (:func:`late_state`, with the walls it was made with)."""
+    from sph2mpi.simulation import load_case
+    state = None if late is None else late_state(dx, H, late, late_dir)
+    case = dam_break(dx, H, tmp)
+    if late is not None:
+        case["domain"]["wall_source"] = "impermeable"
+    sim = load_case(case)
+    if state is not None:
+        sim.restart(state)
+    return sim
+
+
 def run(dx, H, steps, late=None, late_dir=None):
     """One size, in this process: ``(particles, s per step, phases, KSP iterations, extras)``,
     extras the scene build time, one frame's output time and the peak resident memory; from t = 0,
     or with ``late`` from the state at that time (:func:`late_state`)."""
     import resource
     from sph2mpi.parallel import profiling
-    from sph2mpi.simulation import load_case
-    state = None if late is None else late_state(dx, H, late, late_dir)
+    if late is not None:
+        late_state(dx, H, late, late_dir)          # made once, outside the build's time
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        case = dam_break(dx, H, tmp)
-        if late is not None:
-            case["domain"]["wall_source"] = "impermeable"
-        sim = load_case(case)
-        if state is not None:
-            sim.restart(state)
+        sim = scene(dx, H, tmp, late, late_dir)
         build = time.perf_counter() - t0          # with a late state: the restart from it
         for _ in range(3):
             sim.step()
@@ -110,7 +121,7 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--out", default=os.path.join(HERE, "results", "step.csv"))
     ap.add_argument("--late", type=float, help="time the steps from the state at this time [s]")
-    ap.add_argument("--late-dir", default=os.path.join(os.path.dirname(HERE), "runs", "step_late"),
+    ap.add_argument("--late-dir", default=LATE_DIR,
                     help="where the late states are kept (made once)")
     ap.add_argument("--one", type=float, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
